@@ -1,0 +1,46 @@
+# The two commands of the README: `make demo` and `make test`. Both build .venv
+# through `make install`, which installs the core and every plugin editable.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+PLUGIN_DIRS := $(patsubst %/pyproject.toml,%,$(wildcard plugins/*/pyproject.toml))
+STAMP := $(VENV)/.poel-installed
+SYSTEM_TOOLS := espeak-ng sox
+
+.PHONY: install demo test test-slow lint system-deps clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml $(addsuffix /pyproject.toml,$(PLUGIN_DIRS)) Makefile
+	@$(MAKE) --no-print-directory system-deps
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	# torch and torchvision are pinned together (a mismatched torchvision fails to import)
+	$(BIN)/pip install -q "torch==2.14.1" "torchvision==0.29.1"
+	# llama-cpp-python builds from source; the native build crashes on some CPUs
+	CMAKE_ARGS="-DGGML_NATIVE=OFF" $(BIN)/pip install -q -e ".[test]" $(addprefix -e ,$(PLUGIN_DIRS))
+	touch $(STAMP)
+
+# Debian tools used to synthesise test speech; skipped quietly when not root or offline.
+system-deps:
+	@missing=""; for t in $(SYSTEM_TOOLS); do command -v $$t >/dev/null || missing="$$missing $$t"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing$$missing"; (apt-get update -qq && apt-get install -y -qq $$missing libosmesa6) >/dev/null 2>&1 || echo "warning: could not install$$missing"; \
+	  else echo "warning: missing$$missing (speech tests need them: apt-get install$$missing)"; fi; fi
+
+demo: install
+	$(BIN)/poel demo
+
+test: install
+	$(BIN)/ruff check .
+	$(BIN)/pytest -q -m "not slow"
+
+test-slow: install
+	$(BIN)/pytest -q -m slow
+
+lint: install
+	$(BIN)/ruff check .
+
+clean:
+	rm -rf $(VENV) build runs

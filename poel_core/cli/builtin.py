@@ -1,0 +1,184 @@
+"""The core's own commands: ``plugins``, ``purpose``, ``goals list``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, PoelError
+from ..records import SceneObject
+from ..registry import Command, get_registry
+from . import output
+
+GROUP_HELP = {
+    "goals": "the 24 evaluation goals: list, render, verify",
+    "bench": "benchmarks that print numbers (JSON with --json)",
+    "detector": "detector datasets, training and evaluation",
+}
+
+
+def commands() -> list[Command]:
+    return [
+        Command("plugins", "list installed plugins, their backends and status", _plugins_args, _plugins, "core"),
+        Command("purpose", "ask an interpreter which scene objects serve a purpose", _purpose_args, _purpose, "core"),
+        Command("goals list", "list the 24 evaluation goals", _goals_args, _goals_list, "core"),
+        Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
+    ]
+
+
+# ---------------------------------------------------------------- demo
+def _demo_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--purpose", default="learn to manipulate blue objects", help="the purpose sentence")
+    p.add_argument("--interpreter", default="rule", help="interpreter backend (default: rule)")
+
+
+def _demo(args: argparse.Namespace) -> int:
+    """Purpose pipeline on the default scene: objects -> interpreter -> relevant objects."""
+    from ..scene import DEFAULT_SCENE
+
+    registry = get_registry()
+    objects = list(DEFAULT_SCENE.objects)
+    print(f"scene objects: {', '.join(o.name for o in objects)}")
+    result = registry.create("interpreter", args.interpreter).interpret(args.purpose, objects)
+    print(f"purpose: {args.purpose!r} -> {', '.join(result.relevant) or 'nothing'} ({result.rationale})")
+    return 0 if result.matched else 1
+
+
+# ---------------------------------------------------------------- plugins
+def _plugins_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _plugins(args: argparse.Namespace) -> int:
+    rows = get_registry().describe()
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    table = []
+    for r in rows:
+        names = ", ".join(f"{b['kind']}:{b['name']}" for b in r["backends"]) or "-"
+        if r["commands"]:
+            names += " | commands: " + ", ".join(r["commands"])
+        status = "ok" if r["status"] == "ok" else f"failed: {r['error']}"
+        table.append([r["plugin"], r["distribution"], r["version"] or "-", status, names])
+    print(output.table(["plugin", "distribution", "version", "status", "offers"], table))
+    return 0
+
+
+# ---------------------------------------------------------------- purpose
+def _purpose_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("text", nargs="?", help="the purpose, e.g. 'learn to manipulate blue objects'")
+    p.add_argument("--interpreter", default="rule", help="interpreter backend name (default: rule)")
+    p.add_argument("--objects", help="comma-separated object names, or a JSON file of scene objects")
+    p.add_argument("--sim", help="take the objects from this simulator's ground truth")
+    p.add_argument("--audio", help="a WAV file with the spoken purpose (needs a speech plugin)")
+    p.add_argument("--speech", default="sphinx", help="speech backend for --audio (default: sphinx)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="option passed to the interpreter backend (repeatable)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def parse_options(items: list[str]) -> dict[str, Any]:
+    """KEY=VALUE strings -> dict, values parsed as JSON when they parse."""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
+        k, v = item.split("=", 1)
+        try:
+            out[k.strip()] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k.strip()] = v
+    return out
+
+
+def scene_objects(spec: str | None, sim: str | None) -> list[SceneObject]:
+    """The interpreter's input: given names, a JSON file, a simulator's scene, or the default scene."""
+    from ..scene import DEFAULT_SCENE
+
+    if spec and sim:
+        raise ConfigError("--objects and --sim both given", "pass only one of them")
+    if sim:
+        simulator = get_registry().create("simulator", sim)
+        try:
+            return list(simulator.scene.objects)
+        finally:
+            simulator.close()
+    if not spec:
+        return list(DEFAULT_SCENE.objects)
+    path = Path(spec)
+    if path.suffix == ".json":
+        if not path.exists():
+            raise ConfigError(f"objects file {spec!r} does not exist", "check the path")
+        try:
+            data = json.loads(path.read_text())
+            return [SceneObject(o["name"], o.get("colour", ""), o.get("kind", ""), tuple(o.get("size", (0, 0, 0))))
+                    for o in data]
+        except (json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ConfigError(f"objects file {spec!r} is not a JSON list of objects: {exc}",
+                              'write [{"name": "blue_cube", "colour": "blue", "kind": "cube"}, ...]') from None
+    known = {o.name: o for o in DEFAULT_SCENE.objects}
+    objects = []
+    for name in [n.strip() for n in spec.split(",") if n.strip()]:
+        if name in known:
+            objects.append(known[name])
+        else:  # "yellow_ball" -> colour yellow, kind ball
+            colour, _, kind = name.partition("_")
+            objects.append(SceneObject(name, colour if kind else "", kind or colour, (0.0, 0.0, 0.0)))
+    if not objects:
+        raise ConfigError("--objects is empty", "give names like red_cube,blue_cube")
+    return objects
+
+
+def _purpose(args: argparse.Namespace) -> int:
+    registry = get_registry()
+    if args.audio and args.text:
+        raise ConfigError("both a purpose text and --audio given", "pass only one of them")
+    objects = scene_objects(args.objects, args.sim)
+    source = "text"
+    if args.audio:
+        from ..speech import scene_vocabulary
+
+        stt = registry.create("speech", args.speech)
+        heard = stt.transcribe(args.audio, vocabulary=scene_vocabulary(objects))
+        text, source = heard.text, "speech"
+    elif args.text:
+        text = args.text
+    else:
+        raise ConfigError("no purpose given", "pass it as text, e.g. poel purpose \"learn to lift blue cubes\"")
+    interpreter = registry.create("interpreter", args.interpreter, **parse_options(args.option))
+    result = interpreter.interpret(text, objects)
+    payload = result.to_dict() | {"source": source}
+    if args.json:
+        print(json.dumps(payload, indent=2))
+    else:
+        status = "matched" if result.matched else "NO MATCH"
+        print(f"purpose:     {text}" + (" (heard)" if source == "speech" else ""))
+        print(f"interpreter: {result.interpreter}" + (f" ({result.model})" if result.model else ""))
+        print(f"relevant:    {', '.join(result.relevant) or '-'}  [{status}]")
+        print(f"rationale:   {result.rationale}")
+    return 0 if result.matched else 1
+
+
+# ---------------------------------------------------------------- goals
+def _goals_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _goals_list(args: argparse.Namespace) -> int:
+    from ..goals import goal_suite
+
+    goals = goal_suite()
+    if args.json:
+        print(json.dumps([{"goal": g.name, "category": g.category, "object": g.object, "box": g.box,
+                           "target_xy": g.target_xy, "joints": list(g.joints), "description": g.description}
+                          for g in goals], indent=2))
+    else:
+        print(output.table(["goal", "category", "object", "description"],
+                           [[g.name, g.category, g.object or "-", g.description] for g in goals]))
+    return 0
+
+
+__all__ = ["commands", "parse_options", "scene_objects", "PoelError"]

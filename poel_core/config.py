@@ -1,0 +1,75 @@
+"""Run configuration: named presets plus dotted ``key=value`` overrides.
+
+Unknown keys are errors (with the closest valid key as the fix), because a
+typo silently ignored would make an experiment run with defaults.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import json
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from .errors import ConfigError
+
+
+def flatten(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """{"a": {"b": 1}} -> {"a.b": 1}."""
+    out: dict[str, Any] = {}
+    for k, v in cfg.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _parse(raw: str, like: Any, key: str) -> Any:
+    if isinstance(like, bool):
+        low = raw.strip().lower()
+        if low in {"1", "true", "yes", "on"}:
+            return True
+        if low in {"0", "false", "no", "off"}:
+            return False
+        raise ConfigError(f"config key {key!r} expects true/false, got {raw!r}", f"use {key}=true or {key}=false")
+    if isinstance(like, (int, float)) and not isinstance(like, bool):
+        try:
+            return type(like)(float(raw)) if isinstance(like, int) and float(raw).is_integer() else float(raw)
+        except ValueError:
+            raise ConfigError(f"config key {key!r} expects a number, got {raw!r}", f"use {key}=<number>") from None
+    if isinstance(like, (list, tuple)):
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = [s.strip() for s in raw.split(",") if s.strip()]
+        return list(value) if isinstance(value, (list, tuple)) else [value]
+    if like is None:
+        try:
+            return json.loads(raw)
+        except json.JSONDecodeError:
+            return raw
+    return raw
+
+
+def apply_overrides(cfg: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A copy of ``cfg`` with ``section.key=value`` overrides applied and type-checked."""
+    out = copy.deepcopy(dict(cfg))
+    valid = flatten(out)
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"override {item!r} is not key=value", "write it as section.key=value")
+        key, raw = item.split("=", 1)
+        key = key.strip()
+        if key not in valid:
+            close = difflib.get_close_matches(key, list(valid), n=1)
+            hint = f"did you mean {close[0]!r}?" if close else "see 'poel config show' for valid keys"
+            raise ConfigError(f"unknown config key {key!r}", hint)
+        node = out
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node[p]
+        node[parts[-1]] = _parse(raw, valid[key], key)
+    return out

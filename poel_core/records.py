@@ -1,0 +1,256 @@
+"""Typed records shared by the core and every plugin.
+
+Two families live here:
+
+* backend records (:class:`SimulatorBackend`, :class:`DetectorBackend`, ...)
+  that plugins yield from their hooks: a name, a factory that builds the
+  backend, a one-line description and capability flags;
+* data records that flow between backends: scene objects, detections,
+  purposes and their interpretations, camera parameters, rendered frames.
+
+Data records are plain frozen dataclasses with ``to_dict`` so they can be
+logged as JSON and read back without executing anything.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+# --------------------------------------------------------------------------
+# Backend records (what hooks yield)
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Backend:
+    """One backend a plugin offers.
+
+    ``factory(**options)`` builds it; heavy imports belong inside the factory
+    so that listing plugins stays fast and a missing dependency only fails
+    when that backend is used.
+    """
+
+    kind: ClassVar[str] = "backend"
+
+    name: str
+    factory: Callable[..., Any]
+    description: str
+    capabilities: frozenset[str] = frozenset()
+
+    def __post_init__(self) -> None:
+        if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
+            raise ValueError(
+                f"{self.kind} backend name {self.name!r} must be a non-empty identifier "
+                "(letters, digits, '_' or '-')"
+            )
+        object.__setattr__(self, "capabilities", frozenset(self.capabilities))
+
+
+@dataclass(frozen=True)
+class SimulatorBackend(Backend):
+    """A physics simulator that builds the core's scene (see ``poel_core.simulator``)."""
+
+    kind: ClassVar[str] = "simulator"
+
+
+@dataclass(frozen=True)
+class DetectorBackend(Backend):
+    """An object detector: frame (+ depth and camera) -> list of :class:`Detection`."""
+
+    kind: ClassVar[str] = "detector"
+
+
+@dataclass(frozen=True)
+class InterpreterBackend(Backend):
+    """A purpose interpreter: purpose + objects (+ image) -> :class:`Interpretation`."""
+
+    kind: ClassVar[str] = "interpreter"
+
+
+@dataclass(frozen=True)
+class RewardBackend(Backend):
+    """An intrinsic-reward term of the explorer."""
+
+    kind: ClassVar[str] = "reward"
+
+
+@dataclass(frozen=True)
+class AgentBackend(Backend):
+    """A learning agent (world model + explorer + achiever, or a baseline)."""
+
+    kind: ClassVar[str] = "agent"
+
+
+@dataclass(frozen=True)
+class SpeechBackend(Backend):
+    """A speech-to-text engine: audio -> purpose text."""
+
+    kind: ClassVar[str] = "speech"
+
+
+BACKEND_TYPES: dict[str, type[Backend]] = {
+    cls.kind: cls
+    for cls in (
+        SimulatorBackend,
+        DetectorBackend,
+        InterpreterBackend,
+        RewardBackend,
+        AgentBackend,
+        SpeechBackend,
+    )
+}
+
+
+# --------------------------------------------------------------------------
+# Data records
+# --------------------------------------------------------------------------
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, frozenset, set)):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+class Record:
+    """Mixin: JSON-able view of a dataclass."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return _jsonable(self)
+
+
+@dataclass(frozen=True)
+class SceneObject(Record):
+    """An object of the scene as the purpose interpreter sees it.
+
+    ``kind`` is a noun class ("cube", "box"); ``size`` is the full edge
+    lengths in metres (x, y, z).
+    """
+
+    name: str
+    colour: str
+    kind: str
+    size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Detection(Record):
+    """One detected object.
+
+    ``box`` is (x0, y0, x1, y1) in pixels of the frame the detector saw;
+    ``position`` is the 3D centre in world coordinates (m), or None when
+    the detector could not lift the box to 3D.
+    """
+
+    label: str
+    box: tuple[float, float, float, float]
+    score: float
+    position: tuple[float, float, float] | None = None
+    colour: str = ""
+    kind: str = ""
+
+    def as_scene_object(self, size: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> SceneObject:
+        """The detection as the interpreter's input record."""
+        return SceneObject(name=self.label, colour=self.colour, kind=self.kind, size=size)
+
+
+@dataclass(frozen=True)
+class Purpose(Record):
+    """The user's purpose, as text, with where it came from."""
+
+    text: str
+    source: str = "text"  # "text" | "speech"
+    confidence: float | None = None
+
+
+@dataclass(frozen=True)
+class Interpretation(Record):
+    """Which objects serve a purpose, and why.
+
+    ``relevant`` is never silently empty: an interpreter that finds nothing
+    sets ``matched=False`` and says so in ``rationale``; callers decide
+    whether that stops a run.
+    """
+
+    purpose: str
+    relevant: tuple[str, ...]
+    rationale: str
+    interpreter: str
+    matched: bool = True
+    candidates: tuple[str, ...] = ()
+    raw: str = ""
+    model: str = ""
+
+    def __post_init__(self) -> None:
+        unknown = [name for name in self.relevant if self.candidates and name not in self.candidates]
+        if unknown:
+            raise ValueError(f"interpretation names objects not in the scene: {unknown}")
+        if self.matched and not self.relevant:
+            raise ValueError("an interpretation with no relevant objects must set matched=False")
+
+
+@dataclass(frozen=True)
+class CameraParams(Record):
+    """Pinhole camera: intrinsics ``K`` (3x3, pixels) and ``world_to_camera`` (4x4).
+
+    Camera frame convention (OpenCV): x right, y down, z forward.
+    """
+
+    width: int
+    height: int
+    K: np.ndarray  # (3, 3)
+    world_to_camera: np.ndarray  # (4, 4)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """World points (N, 3) -> pixel coordinates (N, 2) and depth, as (N, 3)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        cam = (self.world_to_camera[:3, :3] @ pts.T + self.world_to_camera[:3, 3:4]).T  # (N, 3)
+        uvw = (self.K @ cam.T).T  # (N, 3)
+        return np.column_stack([uvw[:, 0] / uvw[:, 2], uvw[:, 1] / uvw[:, 2], cam[:, 2]])
+
+    def unproject(self, u: float, v: float, depth: float) -> np.ndarray:
+        """Pixel (u, v) at camera-frame depth z (m) -> world point (3,)."""
+        x = (u - self.K[0, 2]) / self.K[0, 0] * depth
+        y = (v - self.K[1, 2]) / self.K[1, 1] * depth
+        cam = np.array([x, y, depth, 1.0])
+        return (np.linalg.inv(self.world_to_camera) @ cam)[:3]
+
+
+@dataclass
+class Frame:
+    """A rendered frame; ``segmentation`` maps pixels to scene-object names via ``seg_ids``.
+
+    rgb: (H, W, 3) uint8; depth: (H, W) float32 metres along the camera z axis;
+    segmentation: (H, W) int32 ids, -1 for background/robot/table.
+    """
+
+    rgb: np.ndarray
+    camera: CameraParams
+    depth: np.ndarray | None = None
+    segmentation: np.ndarray | None = None
+    seg_ids: Mapping[int, str] = field(default_factory=dict)
+
+    def mask(self, name: str) -> np.ndarray:
+        """Boolean (H, W) mask of one scene object."""
+        if self.segmentation is None:
+            raise ValueError("this frame was rendered without segmentation")
+        ids = [i for i, n in self.seg_ids.items() if n == name]
+        return np.isin(self.segmentation, ids)
+
+
+def names(objects: Sequence[SceneObject | Detection]) -> tuple[str, ...]:
+    """The names of scene objects or labels of detections, in order."""
+    return tuple(o.name if isinstance(o, SceneObject) else o.label for o in objects)

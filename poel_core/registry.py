@@ -1,0 +1,278 @@
+"""Plugin loading and backend lookup.
+
+Plugins are found through the ``poel`` entry-point group and loaded one by
+one: a plugin that fails to import, declares a misspelled hook, raises from
+a hook or registers a duplicate name is recorded as a :class:`PluginFailure`
+and skipped, so one broken plugin never takes the CLI down. Plugin authors
+set ``POEL_STRICT_PLUGINS=1`` to get the original exception instead.
+
+Environment switches:
+
+* ``POEL_PLUGINS=a,b``: load only these entry points (allow-list);
+* ``POEL_DISABLE_PLUGINS=a,b``: never load these (block-list);
+* ``POEL_STRICT_PLUGINS=1``: re-raise load errors.
+"""
+
+from __future__ import annotations
+
+import os
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+import pluggy
+
+from . import hookspecs
+from .errors import DuplicateBackendError, PluginLoadError, UnknownBackendError
+from .records import BACKEND_TYPES, Backend
+
+ENTRY_POINT_GROUP = "poel"
+ENV_ALLOW = "POEL_PLUGINS"
+ENV_BLOCK = "POEL_DISABLE_PLUGINS"
+ENV_STRICT = "POEL_STRICT_PLUGINS"
+
+
+@dataclass(frozen=True)
+class PluginFailure:
+    """Why a plugin was not loaded."""
+
+    plugin: str
+    distribution: str
+    error: str
+    detail: str = ""
+
+
+@dataclass
+class PluginInfo:
+    """A loaded plugin and what it offers."""
+
+    name: str
+    distribution: str
+    version: str
+    hooks: list[str] = field(default_factory=list)
+    backends: list[Backend] = field(default_factory=list)
+    commands: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Command:
+    """A CLI subcommand contributed by a plugin."""
+
+    name: str
+    help: str
+    configure: Callable[[Any], None]
+    run: Callable[[Any], int]
+    plugin: str
+
+
+def _env_list(name: str) -> set[str] | None:
+    raw = os.environ.get(name)
+    if raw is None:
+        return None
+    return {item.strip() for item in raw.split(",") if item.strip()}
+
+
+def _strict_default() -> bool:
+    return os.environ.get(ENV_STRICT, "").strip().lower() in {"1", "true", "yes", "on"}
+
+
+class Registry:
+    """The loaded plugins and their backends, looked up by kind and name."""
+
+    def __init__(self, strict: bool | None = None) -> None:
+        self.strict = _strict_default() if strict is None else strict
+        self.pm = pluggy.PluginManager(hookspecs.PROJECT)
+        self.pm.add_hookspecs(hookspecs)
+        self.plugins: dict[str, PluginInfo] = {}
+        self.failures: list[PluginFailure] = []
+        self.commands: dict[str, Command] = {}
+        self._backends: dict[str, dict[str, tuple[Backend, str]]] = {k: {} for k in BACKEND_TYPES}
+
+    # ------------------------------------------------------------------ loading
+    def load_entry_points(self, group: str = ENTRY_POINT_GROUP) -> Registry:
+        """Load every entry point of ``group`` that the allow/block lists admit."""
+        allow, block = _env_list(ENV_ALLOW), _env_list(ENV_BLOCK) or set()
+        for ep in sorted(metadata.entry_points(group=group), key=lambda e: e.name):
+            if (allow is not None and ep.name not in allow) or ep.name in block:
+                continue
+            dist = ep.dist.name if ep.dist is not None else "?"
+            version = ep.dist.version if ep.dist is not None else "?"
+            try:
+                module = ep.load()
+            except Exception as exc:  # any import-time failure is the plugin's, not ours
+                self._fail(ep.name, dist, exc)
+                continue
+            self.add_plugin(module, ep.name, dist, version)
+        return self
+
+    def add_plugin(self, plugin: object, name: str, distribution: str = "?", version: str = "?") -> bool:
+        """Register one plugin object; returns False (and records why) if it fails."""
+        try:
+            info = self._register(plugin, name, distribution, version)
+        except Exception as exc:
+            if self.pm.get_plugin(name) is plugin:
+                self.pm.unregister(name=name)
+            self._drop(name)
+            self._fail(name, distribution, exc)
+            return False
+        self.plugins[name] = info
+        return True
+
+    def _register(self, plugin: object, name: str, distribution: str, version: str) -> PluginInfo:
+        if name in self.plugins:
+            raise DuplicateBackendError(
+                f"a plugin named {name!r} is already loaded", "rename one of the entry points"
+            )
+        self.pm.register(plugin, name=name)
+        self.pm.check_pending()  # a misspelled hook name fails here, attributed to this plugin
+        info = PluginInfo(name=name, distribution=distribution, version=version)
+        for impl_hook, kind in hookspecs.HOOK_KINDS.items():
+            impls = [i for i in getattr(self.pm.hook, impl_hook).get_hookimpls() if i.plugin is plugin]
+            for impl in impls:
+                info.hooks.append(impl_hook)
+                records = impl.function() or ()
+                for record in records:
+                    self._add_backend(kind, record, name, info)
+        cmd_impls = [i for i in self.pm.hook.poel_commands.get_hookimpls() if i.plugin is plugin]
+        for impl in cmd_impls:
+            info.hooks.append("poel_commands")
+
+            def register(cmd: str, help: str, configure: Callable, run: Callable) -> None:
+                if cmd in self.commands:
+                    raise DuplicateBackendError(
+                        f"command {cmd!r} of plugin {name!r} is already provided by "
+                        f"{self.commands[cmd].plugin!r}",
+                        "rename the command",
+                    )
+                self.commands[cmd] = Command(cmd, help, configure, run, name)
+                info.commands.append(cmd)
+
+            impl.function(register)
+        return info
+
+    def _add_backend(self, kind: str, record: object, plugin: str, info: PluginInfo) -> None:
+        expected = BACKEND_TYPES[kind]
+        if not isinstance(record, expected):
+            raise TypeError(
+                f"hook for {kind}s returned {type(record).__name__}, expected {expected.__name__}"
+            )
+        table = self._backends[kind]
+        if record.name in table:
+            other = table[record.name][1]
+            raise DuplicateBackendError(
+                f"{kind} {record.name!r} from plugin {plugin!r} is already registered by plugin {other!r}",
+                f"rename one of them, or disable one with {ENV_BLOCK}={plugin}",
+            )
+        table[record.name] = (record, plugin)
+        info.backends.append(record)
+
+    def _drop(self, plugin: str) -> None:
+        """Forget every backend and command a half-registered plugin added."""
+        for table in self._backends.values():
+            for key in [k for k, (_, p) in table.items() if p == plugin]:
+                del table[key]
+        for key in [k for k, c in self.commands.items() if c.plugin == plugin]:
+            del self.commands[key]
+
+    def _fail(self, name: str, distribution: str, exc: BaseException) -> None:
+        if self.strict:
+            raise PluginLoadError(
+                f"plugin {name!r} ({distribution}) failed to load: {exc}",
+                f"unset {ENV_STRICT} to skip broken plugins",
+            ) from exc
+        detail = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        self.failures.append(PluginFailure(name, distribution, f"{type(exc).__name__}: {exc}", detail))
+
+    # ------------------------------------------------------------------ lookup
+    def names(self, kind: str) -> list[str]:
+        """Sorted backend names of one kind."""
+        return sorted(self._table(kind))
+
+    def backends(self, kind: str) -> list[Backend]:
+        return [self._table(kind)[n][0] for n in self.names(kind)]
+
+    def get(self, kind: str, name: str) -> Backend:
+        """The backend ``name`` of ``kind``; an unknown name lists the valid ones."""
+        table = self._table(kind)
+        if name not in table:
+            choices = ", ".join(sorted(table)) or "(none installed)"
+            failed = [f.plugin for f in self.failures]
+            hint = f"failed plugins: {', '.join(failed)}; see 'poel plugins'" if failed else "see 'poel plugins'"
+            raise UnknownBackendError(f"unknown {kind} {name!r}; choose one of: {choices}", hint)
+        return table[name][0]
+
+    def plugin_of(self, kind: str, name: str) -> str:
+        self.get(kind, name)
+        return self._table(kind)[name][1]
+
+    def create(self, kind: str, name: str, **options: Any) -> Any:
+        """Build backend ``name`` of ``kind`` with ``options``."""
+        return self.get(kind, name).factory(**options)
+
+    def _table(self, kind: str) -> dict[str, tuple[Backend, str]]:
+        if kind not in self._backends:
+            raise UnknownBackendError(
+                f"unknown plugin kind {kind!r}; choose one of: {', '.join(sorted(self._backends))}"
+            )
+        return self._backends[kind]
+
+    def describe(self) -> list[dict[str, Any]]:
+        """Every plugin, loaded or failed, as JSON-able rows (for ``poel plugins``)."""
+        rows: list[dict[str, Any]] = []
+        for info in sorted(self.plugins.values(), key=lambda i: i.name):
+            rows.append(
+                {
+                    "plugin": info.name,
+                    "distribution": info.distribution,
+                    "version": info.version,
+                    "status": "ok",
+                    "backends": [
+                        {
+                            "kind": b.kind,
+                            "name": b.name,
+                            "description": b.description,
+                            "capabilities": sorted(b.capabilities),
+                        }
+                        for b in info.backends
+                    ],
+                    "commands": info.commands,
+                    "hooks": sorted(set(info.hooks)),
+                    "error": None,
+                }
+            )
+        for fail in self.failures:
+            rows.append(
+                {
+                    "plugin": fail.plugin,
+                    "distribution": fail.distribution,
+                    "version": None,
+                    "status": "failed",
+                    "backends": [],
+                    "commands": [],
+                    "hooks": [],
+                    "error": fail.error,
+                }
+            )
+        return rows
+
+
+_REGISTRY: Registry | None = None
+
+
+def get_registry(reload: bool = False) -> Registry:
+    """The process-wide registry, loaded from entry points on first use."""
+    global _REGISTRY
+    if _REGISTRY is None or reload:
+        _REGISTRY = Registry().load_entry_points()
+    return _REGISTRY
+
+
+def create(kind: str, name: str, **options: Any) -> Any:
+    """Shortcut: build a backend from the process-wide registry."""
+    return get_registry().create(kind, name, **options)
+
+
+def iter_backends(kind: str) -> Iterable[Backend]:
+    return get_registry().backends(kind)

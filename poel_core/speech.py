@@ -1,0 +1,36 @@
+"""What a speech-to-text backend offers, and the scene vocabulary that constrains it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+from .records import Purpose, SceneObject
+
+#: Verbs and frames of purpose sentences; offline recognisers use these, with
+#: the scene's object words, to build a grammar of likely purposes.
+PURPOSE_VERBS = ("learn to", "")
+PURPOSE_ACTIONS = ("manipulate", "pick up", "lift", "push", "move", "grasp", "reach", "touch", "play with")
+
+
+@runtime_checkable
+class SpeechToText(Protocol):
+    """Audio -> purpose text. ``vocabulary`` lists scene words to favour (may be ignored)."""
+
+    name: str
+
+    def transcribe(self, audio: str | Path, vocabulary: Sequence[str] | None = None) -> Purpose: ...
+
+
+def scene_vocabulary(objects: Sequence[SceneObject]) -> list[str]:
+    """Words a purpose about these objects is likely to use (colours, kinds, plurals)."""
+    words: list[str] = []
+    for obj in objects:
+        for w in (obj.colour, obj.kind, obj.kind + "s" if not obj.kind.endswith("x") else obj.kind + "es"):
+            if w and w not in words:
+                words.append(w)
+    for w in ("objects", "object", "things", "everything", "all", "the", "except", "not", "and"):
+        if w not in words:
+            words.append(w)
+    return words

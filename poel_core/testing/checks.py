@@ -1,0 +1,181 @@
+"""Plain check functions: each raises AssertionError naming the rule a backend breaks."""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from typing import Any
+
+import numpy as np
+
+from ..interpreter import validate
+from ..records import Detection, Frame, Interpretation, SceneObject
+from ..reward import RewardContext
+from ..scene import DEFAULT_SCENE
+from ..state import SimState
+
+# ------------------------------------------------------------------ interpreter
+PURPOSES = (
+    "learn to manipulate blue objects",
+    "Learn to lift the RED cube!",
+    "play with everything except the green one",
+    "push the blocks into the containers",
+    "learn to juggle flaming torches",
+)
+UNFAMILIAR_SCENE = (
+    SceneObject("yellow_ball", "yellow", "ball", (0.06, 0.06, 0.06)),
+    SceneObject("purple_cup", "purple", "cup", (0.07, 0.07, 0.09)),
+)
+
+
+def interpreter_answers(interpreter: Any, purpose: str, objects=DEFAULT_SCENE.objects) -> Interpretation:
+    """Run once and check the answer's form (type, names, matched flag, rationale)."""
+    result = interpreter.interpret(purpose, list(objects))
+    assert isinstance(result, Interpretation), f"interpret() returned {type(result).__name__}, not Interpretation"
+    problems = validate(result, list(objects))
+    assert not problems, f"answer to {purpose!r} is malformed: {'; '.join(problems)}"
+    assert result.purpose == purpose, "the interpretation must echo the purpose text"
+    return result
+
+
+def check_interpreter(interpreter: Any, capabilities: Collection[str] = ()) -> None:
+    """Every purpose gets a well-formed answer; with ``exact``, the answers are right."""
+    for purpose in PURPOSES:
+        interpreter_answers(interpreter, purpose)
+    interpreter_answers(interpreter, "learn to play with the yellow ball", UNFAMILIAR_SCENE)
+    if "exact" in capabilities:
+        check_interpreter_exact(interpreter)
+
+
+def check_interpreter_exact(interpreter: Any) -> None:
+    """The paper's purposes, answered exactly (for interpreters that claim ``exact``)."""
+    expect = {
+        "learn to manipulate blue objects": ("blue_cube",),
+        "Learn to lift the RED cube!": ("red_cube",),
+        "play with everything except the green one": ("red_cube", "blue_cube", "left_box", "right_box"),
+    }
+    for purpose, names in expect.items():
+        got = interpreter_answers(interpreter, purpose)
+        assert set(got.relevant) == set(names), f"{purpose!r}: expected {names}, got {got.relevant}"
+    none = interpreter_answers(interpreter, "learn to juggle flaming torches")
+    assert not none.matched, "a purpose about no scene object must give matched=False"
+    ball = interpreter_answers(interpreter, "learn to play with the yellow ball", UNFAMILIAR_SCENE)
+    assert ball.relevant == ("yellow_ball",), f"unfamiliar scene: expected yellow_ball, got {ball.relevant}"
+
+
+# ------------------------------------------------------------------ simulator
+def check_simulator(sim: Any, capabilities: Collection[str] = ()) -> None:
+    """Reset, state, control, stepping and rendering behave as the Simulator protocol says."""
+    scene = sim.scene
+    state = sim.reset(seed=0)
+    assert isinstance(state, SimState), "reset() must return a SimState"
+    check_reset_matches_scene(sim)
+    check_render(sim, capabilities)
+    check_control_moves_arm(sim)
+    if "set_state" in capabilities:
+        check_set_state_roundtrip(sim)
+    assert len(scene.cubes) == 3
+
+
+def check_reset_matches_scene(sim: Any, tol: float = 0.005) -> None:
+    state = sim.reset(seed=0)
+    for cube in sim.scene.cubes:
+        err = np.linalg.norm(state.position(cube.name) - np.array(cube.position))
+        assert err <= tol, f"{cube.name} is {err:.4f} m from its scene position after reset"
+    home = np.array(sim.scene.robot.home)
+    assert np.allclose(state.joints, home, atol=0.02), f"joints after reset {state.joints} are not home {home}"
+    assert state.ee_position.shape == (3,)
+
+
+def check_render(sim: Any, capabilities: Collection[str] = ()) -> None:
+    cam = sim.scene.camera
+    frame = sim.render(depth="depth" in capabilities, segmentation="segmentation" in capabilities)
+    assert isinstance(frame, Frame), "render() must return a Frame"
+    assert frame.rgb.shape == (cam.height, cam.width, 3) and frame.rgb.dtype == np.uint8, (
+        f"rgb must be ({cam.height}, {cam.width}, 3) uint8, got {frame.rgb.shape} {frame.rgb.dtype}"
+    )
+    assert frame.rgb.std() > 5, "the rendered image is blank"
+    if "depth" in capabilities:
+        assert frame.depth is not None and frame.depth.shape == (cam.height, cam.width)
+        assert np.all(frame.depth > 0), "depth must be positive metres"
+    if "segmentation" in capabilities:
+        assert frame.segmentation is not None
+        for cube in sim.scene.cubes:
+            assert frame.mask(cube.name).any(), f"{cube.name} is not visible in the segmentation"
+            uv = frame.camera.project(np.array([cube.position]))[0]
+            ys, xs = np.nonzero(frame.mask(cube.name))
+            assert abs(xs.mean() - uv[0]) < 3 and abs(ys.mean() - uv[1]) < 3, (
+                f"{cube.name}: segmentation centroid ({xs.mean():.1f}, {ys.mean():.1f}) "
+                f"disagrees with the camera projection ({uv[0]:.1f}, {uv[1]:.1f})"
+            )
+
+
+def check_control_moves_arm(sim: Any) -> None:
+    state = sim.reset(seed=0)
+    target = np.array(state.joints, dtype=float)
+    target[0] += 0.3
+    sim.control(target, 0.0)
+    sim.step(sim.scene.substeps * 10)
+    moved = sim.get_state().joints[0] - state.joints[0]
+    assert abs(moved - 0.3) < 0.05, f"joint 0 moved {moved:.3f} rad toward a +0.3 rad target in 1 s"
+
+
+def check_set_state_roundtrip(sim: Any) -> None:
+    state = sim.reset(seed=0)
+    new = state.copy()
+    new.joints = np.array(sim.scene.robot.home) + np.array([0.2, 0.1, 0, -0.1, 0, 0.1, 0])
+    name = sim.scene.cubes[0].name
+    new.objects[name].position = new.objects[name].position + np.array([0.05, 0.02, 0.0])
+    sim.set_state(new)
+    got = sim.get_state()
+    assert np.allclose(got.joints, new.joints, atol=1e-3), "set_state did not set the joints"
+    assert np.allclose(got.position(name), new.position(name), atol=1e-3), "set_state did not move the object"
+
+
+# ------------------------------------------------------------------ detector
+def check_detector(detector: Any, sim: Any, capabilities: Collection[str] = ()) -> None:
+    """Detections on the default scene: right types, boxes in the image, every cube found."""
+    sim.reset(seed=0)
+    frame = sim.render(depth=True)
+    dets = detector.detect(frame, simulator=sim)
+    assert isinstance(dets, list) and all(isinstance(d, Detection) for d in dets), "detect() must return Detections"
+    h, w = frame.rgb.shape[:2]
+    for d in dets:
+        x0, y0, x1, y1 = d.box
+        assert 0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h, f"box {d.box} of {d.label} is outside the image"
+        assert 0.0 <= d.score <= 1.0, f"score {d.score} of {d.label} is not in [0, 1]"
+    labels = {d.label for d in dets}
+    for cube in sim.scene.cubes:
+        assert cube.name in labels, f"{cube.name} was not detected in the default scene"
+    if "3d" in capabilities:
+        for d in dets:
+            if d.label in {c.name for c in sim.scene.cubes}:
+                err = np.linalg.norm(np.array(d.position) - sim.get_state().position(d.label))
+                assert err < 0.05, f"3D position of {d.label} is {err:.3f} m off"
+
+
+# ------------------------------------------------------------------ reward
+def reward_batch(n: int = 8, seed: int = 0) -> dict[str, np.ndarray]:
+    """A ground-truth batch of ``n`` states: ee (n, 3), objects (n, 3, 3), features (n, 16), action (n, 5)."""
+    rng = np.random.default_rng(seed)
+    objects = np.tile(np.array([c.position for c in DEFAULT_SCENE.cubes]), (n, 1, 1))
+    return {
+        "ee_position": rng.uniform([0.3, -0.3, 0.0], [0.7, 0.3, 0.4], size=(n, 3)),
+        "objects": objects + rng.normal(0, 0.01, objects.shape),
+        "object_names": np.array([c.name for c in DEFAULT_SCENE.cubes]),
+        "features": rng.normal(size=(n, 16)).astype(np.float32),
+        "action": rng.uniform(-1, 1, size=(n, 5)).astype(np.float32),
+    }
+
+
+def check_reward(term: Any, capabilities: Collection[str] = ()) -> None:
+    """A term returns one finite reward per transition, for (B,) and (T, B) batches."""
+    ctx = RewardContext(relevant=("blue_cube",), initial_heights={c.name: c.position[2] for c in DEFAULT_SCENE.cubes})
+    batch = reward_batch()
+    r = np.asarray(term(batch, ctx))
+    assert r.shape == (8,), f"reward for a (8,) batch must have shape (8,), got {r.shape}"
+    assert np.all(np.isfinite(r)), "reward has NaN or inf"
+    if "binary" in capabilities:
+        assert set(np.unique(r)) <= {0.0, 1.0}, f"a binary term returned {np.unique(r)}"
+    tb = {k: (np.stack([v, v]) if k != "object_names" else v) for k, v in batch.items()}
+    r2 = np.asarray(term(tb, ctx))
+    assert r2.shape == (2, 8), f"reward for a (2, 8) batch must have shape (2, 8), got {r2.shape}"

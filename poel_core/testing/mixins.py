@@ -1,0 +1,65 @@
+"""pytest mixins: subclass one and provide its fixture; capability flags pick optional checks."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import pytest
+
+from . import checks
+
+
+class InterpreterConformance:
+    """Supply an ``interpreter`` fixture; set ``capabilities`` (e.g. {"exact"})."""
+
+    capabilities: ClassVar[set[str]] = set()
+
+    @pytest.mark.parametrize("purpose", checks.PURPOSES)
+    def test_answer_is_well_formed(self, interpreter, purpose):
+        checks.interpreter_answers(interpreter, purpose)
+
+    def test_unfamiliar_objects(self, interpreter):
+        checks.interpreter_answers(interpreter, "learn to play with the yellow ball", checks.UNFAMILIAR_SCENE)
+
+    def test_exact_answers(self, interpreter):
+        if "exact" not in self.capabilities:
+            pytest.skip("backend does not claim the 'exact' capability")
+        checks.check_interpreter_exact(interpreter)
+
+
+class SimulatorConformance:
+    """Supply a ``simulator`` fixture; capabilities: depth, segmentation, set_state."""
+
+    capabilities: ClassVar[set[str]] = set()
+
+    def test_reset_matches_scene(self, simulator):
+        checks.check_reset_matches_scene(simulator)
+
+    def test_render(self, simulator):
+        checks.check_render(simulator, self.capabilities)
+
+    def test_control_moves_arm(self, simulator):
+        checks.check_control_moves_arm(simulator)
+
+    def test_set_state_roundtrip(self, simulator):
+        if "set_state" not in self.capabilities:
+            pytest.skip("backend does not claim the 'set_state' capability")
+        checks.check_set_state_roundtrip(simulator)
+
+
+class DetectorConformance:
+    """Supply ``detector`` and ``simulator`` fixtures; capability ``3d`` checks positions."""
+
+    capabilities: ClassVar[set[str]] = set()
+
+    def test_detects_default_scene(self, detector, simulator):
+        checks.check_detector(detector, simulator, self.capabilities)
+
+
+class RewardConformance:
+    """Supply a ``reward_term`` fixture; capability ``binary`` checks 0/1 rewards."""
+
+    capabilities: ClassVar[set[str]] = set()
+
+    def test_reward_shapes(self, reward_term):
+        checks.check_reward(reward_term, self.capabilities)
