@@ -162,9 +162,21 @@ class Detection(Record):
     colour: str = ""
     kind: str = ""
 
-    def as_scene_object(self, size: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> SceneObject:
-        """The detection as the interpreter's input record."""
-        return SceneObject(name=self.label, colour=self.colour, kind=self.kind, size=size)
+    def as_scene_object(self) -> SceneObject:
+        """The detection as the interpreter's input record.
+
+        Colour, kind and size come from the detection when the detector set
+        them, else from the scene object of that name, else from the label
+        itself ("yellow_ball" -> yellow, ball).
+        """
+        from .scene import DEFAULT_SCENE  # late: scene imports this module
+
+        known = {o.name: o for o in DEFAULT_SCENE.objects}.get(self.label)
+        head, _, tail = self.label.partition("_")
+        colour = self.colour or (known.colour if known else (head if tail else ""))
+        kind = self.kind or (known.kind if known else (tail or head))
+        size = known.size if known else (0.0, 0.0, 0.0)
+        return SceneObject(name=self.label, colour=colour, kind=kind, size=size)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,76 @@
+"""The purpose pipeline: purpose text (or speech) + first frame -> detections -> relevant objects.
+
+This is what ``poel purpose --detector`` and ``poel run --purpose`` share: the
+detector sees the scene once, the interpreter picks the objects that serve
+the purpose, and a purpose that selects nothing stops with the list of what
+was detected instead of starting a run that would ignore the user.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .errors import PoelError
+from .records import Detection, Interpretation
+from .registry import Registry, get_registry
+from .scene import DEFAULT_SCENE
+
+
+@dataclass
+class PurposeResult:
+    """Everything the pipeline saw and decided, saved with a run."""
+
+    text: str
+    source: str
+    detections: list[Detection]
+    interpretation: Interpretation
+
+    @property
+    def relevant(self) -> tuple[str, ...]:
+        return self.interpretation.relevant
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "purpose": self.text,
+            "source": self.source,
+            "detections": [d.to_dict() for d in self.detections],
+            "interpretation": self.interpretation.to_dict(),
+        }
+
+
+def transcribe(audio: str, speech: str = "sphinx", registry: Registry | None = None) -> str:
+    """Speech to text with the scene's vocabulary."""
+    from .speech import scene_vocabulary
+
+    reg = registry or get_registry()
+    return reg.create("speech", speech).transcribe(audio, vocabulary=scene_vocabulary(DEFAULT_SCENE.objects)).text
+
+
+def run_pipeline(
+    text: str,
+    simulator: Any,
+    detector: str = "oracle",
+    interpreter: str = "rule",
+    source: str = "text",
+    registry: Registry | None = None,
+    interpreter_options: dict[str, Any] | None = None,
+) -> PurposeResult:
+    """Detect objects in the simulator's current frame and interpret the purpose over them."""
+    reg = registry or get_registry()
+    frame = simulator.render(depth=True, segmentation=True)
+    detections = reg.create("detector", detector).detect(frame, simulator=simulator)
+    if not detections:
+        raise PoelError(f"the {detector!r} detector found no objects in the scene",
+                        "check the simulator's camera, or try --detector oracle")
+    objects = [d.as_scene_object() for d in detections]
+    result = reg.create("interpreter", interpreter, **(interpreter_options or {})).interpret(
+        text, objects, image=frame.rgb
+    )
+    if not result.matched or not result.relevant:
+        seen = ", ".join(d.label for d in detections)
+        raise PoelError(
+            f"the purpose {text!r} selects none of the detected objects ({seen}): {result.rationale}",
+            "rephrase the purpose to name one of the detected objects",
+        )
+    return PurposeResult(text, source, list(detections), result)
