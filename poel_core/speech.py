@@ -12,6 +12,15 @@ from .records import Purpose, SceneObject
 #: the scene's object words, to build a grammar of likely purposes.
 PURPOSE_VERBS = ("learn to", "")
 PURPOSE_ACTIONS = ("manipulate", "pick up", "lift", "push", "move", "grasp", "reach", "touch", "play with")
+#: Verbs that take a destination ("put the red cube in the grey box").
+PURPOSE_PLACEMENTS = ("put", "place", "sort", "drop", "stack")
+#: Prepositions that introduce that destination.
+PURPOSE_PLACES = ("in", "into", "inside", "on", "onto", "next to")
+#: Words that open an exclusion ("everything except the blue cube").
+PURPOSE_EXCLUSIONS = ("except", "except for", "but not", "not", "apart from", "other than")
+#: Words that stand for the object of a sentence whose noun phrase came first
+#: ("the blue cube, pick it up").
+PURPOSE_PRONOUNS = ("it", "them")
 
 
 @runtime_checkable
