@@ -3,9 +3,10 @@
 Goals store arm targets as end-effector positions ("above the blue cube");
 the core turns them into joint angles here so that every simulator gets the
 same joint targets and the goal suite stays backend independent. The chain
-follows the joint origins of ``kuka_iiwa/model.urdf``; ``EE_OFFSET`` is the
-distance from the joint-7 frame to the point between the fingertips along
-the tool axis.
+follows the joint origins of ``kuka_iiwa/model.urdf``; the end effector is the
+point between the fingertip pads of ``kuka_iiwa/kuka_with_gripper2.sdf``,
+``EE_OFFSET`` along the tool axis (local z) and ``EE_LATERAL`` along local y
+from the joint-7 frame (that gripper's fingers sit 2.2 cm off the axis).
 """
 
 from __future__ import annotations
@@ -25,7 +26,11 @@ JOINT_ORIGINS: tuple[tuple[tuple[float, float, float], tuple[float, float, float
     ((0.0, 0.0, 0.2155), (_PI / 2, 0.0, 0.0)),
     ((0.0, 0.081, 0.0), (-_PI / 2, _PI, 0.0)),
 )
-EE_OFFSET = 0.045 + 0.195  # joint 7 -> flange -> point between the fingertips (m), local z
+# Measured in PyBullet: the centre of the two fingertip links' boxes is at
+# local (0, 0.0218, 0.2553) with the fingers closed and (0, 0.0218, 0.2505)
+# half open; 0.25 is where a grasped 5 cm cube's centre sits.
+EE_OFFSET = 0.25  # joint 7 -> point between the fingertips (m), local z
+EE_LATERAL = 0.022  # the same point's offset along local y (m)
 EE_CLEARANCE = 0.0  # extra height kept above a target point when planning (m)
 
 
@@ -49,14 +54,16 @@ _ORIGIN_R = [_rpy(*rpy) for _, rpy in JOINT_ORIGINS]
 _ORIGIN_T = [np.array(xyz) for xyz, _ in JOINT_ORIGINS]
 
 
-def forward(joints: np.ndarray, ee_offset: float = EE_OFFSET) -> tuple[np.ndarray, np.ndarray]:
-    """End-effector position (3,) and rotation (3, 3) for joint angles (7,)."""
+def forward(
+    joints: np.ndarray, ee_offset: float = EE_OFFSET, ee_lateral: float = EE_LATERAL
+) -> tuple[np.ndarray, np.ndarray]:
+    """End-effector position (3,) and rotation (3, 3) of the joint-7 frame for joint angles (7,)."""
     R = np.eye(3)
     t = np.zeros(3)
     for i in range(7):
         t = t + R @ _ORIGIN_T[i]
         R = R @ _ORIGIN_R[i] @ _rot_z(float(joints[i]))
-    return t + R[:, 2] * ee_offset, R
+    return t + R[:, 2] * ee_offset + R[:, 1] * ee_lateral, R
 
 
 def tool_axis(joints: np.ndarray) -> np.ndarray:
