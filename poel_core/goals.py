@@ -89,7 +89,8 @@ def _postures(scene: Scene) -> list[Goal]:
 def _push_targets(scene: Scene, cube: str) -> list[tuple[float, float]]:
     x, y, _ = scene.cube(cube).position
     side = np.sign(y) or 1.0
-    return [(x + 0.22, y), (x, y + 0.23 * side), (x + 0.18, y + 0.18 * side), (x - 0.08, y + 0.22 * side)]
+    # the last target keeps the cube's footprint 3 cm clear of the nearer box's wall (x <= 0.40)
+    return [(x + 0.22, y), (x, y + 0.23 * side), (x + 0.18, y + 0.18 * side), (x - 0.06, y + 0.22 * side)]
 
 
 def _pushes(scene: Scene, cube: str) -> list[Goal]:

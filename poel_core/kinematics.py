@@ -31,7 +31,7 @@ JOINT_ORIGINS: tuple[tuple[tuple[float, float, float], tuple[float, float, float
 # half open; 0.25 is where a grasped 5 cm cube's centre sits.
 EE_OFFSET = 0.25  # joint 7 -> point between the fingertips (m), local z
 EE_LATERAL = 0.022  # the same point's offset along local y (m)
-EE_CLEARANCE = 0.0  # extra height kept above a target point when planning (m)
+EE_CLEARANCE = 0.015  # extra height kept above a target point when planning: the fingertips clear the table (m)
 
 
 def _rpy(r: float, p: float, y: float) -> np.ndarray:
