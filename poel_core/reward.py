@@ -1,8 +1,26 @@
 """What an intrinsic-reward term offers to the explorer.
 
-A term sees a batch of transitions and returns one reward per transition.
-Terms are summed with weights by the agent (the paper: disagreement +
-proximity + lifting); learned terms (ensemble disagreement) also train.
+The explorer's reward is a weighted sum of terms created by name from the
+registry's ``reward`` kind (LEXA: disagreement; POEL: + proximity + lifting;
+ALAN*: + environment change). The agent builds each term with
+``create("reward", name, feature_dim=F, stoch_dim=S, action_dim=A,
+device=..., **options)`` and uses it in two places:
+
+* in imagination, ``term(batch, context)`` scores imagined states: ``batch``
+  holds torch tensors with a leading (H, N) axis (``features`` (H, N, F),
+  ``action`` (H, N, A)), the result is (H, N) and, for a learned term, stays
+  differentiable with respect to ``features`` (the actor learns through it);
+* on real replay batches, ``term.train_step(batch, context)`` fits a learned
+  term: ``features`` (B, T, F) and ``stoch`` (B, T, S) are the world model's
+  posterior (detached), ``action[:, t]`` is the action that led to
+  observation t (zero at an episode start), and the replay's ground-truth
+  fields ride along: ``ee_position`` (B, T, 3), ``objects`` (B, T, N, 3) in
+  the order of ``context.object_names``, ``initial_heights`` (B, T, N),
+  ``is_first`` (B, T). Label heads (proximity, lifting) compute their labels
+  from those fields and train on (features, labels) pairs.
+
+Terms that read only ground truth may also be called on numpy batches; the
+result then is a numpy array of the batch's leading shape.
 """
 
 from __future__ import annotations
@@ -11,28 +29,49 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
-import numpy as np
-
 
 @dataclass
 class RewardContext:
-    """What a term may read besides the batch: the relevant objects and the scene."""
+    """What a term may read besides the batch.
+
+    ``relevant``: the purpose-relevant object names (empty for LEXA);
+    ``object_names``: the order of the ``objects`` axis in batches;
+    ``initial_heights``: object heights at the episode start (for lifting);
+    ``extra``: anything a later stage adds (detections, the interpretation).
+    """
 
     relevant: Sequence[str] = ()
+    object_names: Sequence[str] = ()
     initial_heights: Mapping[str, float] = field(default_factory=dict)
     extra: Mapping[str, Any] = field(default_factory=dict)
 
 
 @runtime_checkable
 class RewardTerm(Protocol):
-    """``batch`` holds arrays with a leading (B,) or (T, B) axis; the result has that shape.
+    """A term of the explorer's reward.
 
-    Ground-truth terms read ``batch["ee_position"]`` (..., 3) and
-    ``batch["objects"]`` (..., N, 3) in the order of ``batch_names``;
-    learned terms read ``batch["features"]`` (..., F) and ``batch["action"]``.
+    ``needs`` names the batch keys it reads (e.g. {"features"} or
+    {"ee_position", "objects"}); ``learned`` says whether it has parameters
+    trained by :meth:`train_step` (and checkpointed by ``state_dict``).
     """
 
     name: str
     needs: frozenset[str]
+    learned: bool
 
-    def __call__(self, batch: Mapping[str, Any], context: RewardContext) -> np.ndarray: ...
+    def __call__(self, batch: Mapping[str, Any], context: RewardContext) -> Any:
+        """Reward with the batch's leading shape: (B,) or (H, N)."""
+        ...
+
+
+@runtime_checkable
+class LearnedRewardTerm(RewardTerm, Protocol):
+    """A term with its own model, trained on real replay batches and checkpointed."""
+
+    def train_step(self, batch: Mapping[str, Any], context: RewardContext) -> dict[str, float]:
+        """One optimiser step on a real (B, T) batch; returns scalar metrics named ``<name>/<metric>``."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None: ...

@@ -25,7 +25,13 @@ def commands() -> list[Command]:
         Command("purpose", "ask an interpreter which scene objects serve a purpose", _purpose_args, _purpose, "core"),
         Command("goals list", "list the 24 evaluation goals", _goals_args, _goals_list, "core"),
         Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
-    ]
+    ] + _run_commands()
+
+
+def _run_commands() -> list[Command]:
+    from .run import commands as run_commands
+
+    return run_commands()
 
 
 # ---------------------------------------------------------------- demo

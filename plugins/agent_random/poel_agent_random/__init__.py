@@ -1,0 +1,5 @@
+"""The ``random`` agent: uniform random actions in every mode."""
+
+from .agent import RandomAgent
+
+__all__ = ["RandomAgent"]

@@ -1,0 +1,101 @@
+"""What an agent plugin offers to the run loop (a structural protocol).
+
+The run loop (:mod:`poel_core.run`) owns everything that does not depend on
+the learning method: the environment, the replay buffer, the schedule,
+checkpoints, evaluation and logs. An agent only decides actions and learns
+from replay batches, so a new method (or a baseline) needs nothing else.
+
+An agent backend's factory is called as ``factory(spec=EnvSpec, config=dict,
+device=str)`` and must carry ``factory.presets``: a mapping from preset name
+(``smoke``, ``cpu``, ``paper``, ...) to a complete run configuration (see
+:func:`poel_core.run.config.base_config`), so presets stay data that the CLI
+can list and override key by key without building the agent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+#: Episode modes. ``explore``: the explorer collects data; ``achieve``: the
+#: achiever pursues a goal taken from replay; ``eval``: the achiever pursues an
+#: evaluation goal and takes its mode action.
+MODES = ("explore", "achieve", "eval")
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """The shapes an agent is built for.
+
+    ``observation`` maps observation keys to (shape, dtype name), e.g.
+    ``{"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}`` in
+    ``state`` mode or ``{"image": ((64, 64, 3), "uint8"), ...}`` in ``pixels``.
+    """
+
+    obs_mode: str
+    observation: Mapping[str, tuple[tuple[int, ...], str]]
+    action_dim: int
+    episode_length: int
+    object_names: tuple[str, ...] = ()
+
+    @classmethod
+    def from_env(cls, env: Any) -> EnvSpec:
+        """Read the spec off a :class:`poel_core.env.TabletopEnv`."""
+        obs = {k: (tuple(int(d) for d in s.shape), np.dtype(s.dtype).name) for k, s in env.observation_space.items()}
+        return cls(
+            obs_mode=env.obs_mode,
+            observation=obs,
+            action_dim=int(env.action_space.shape[0]),
+            episode_length=int(env.episode_length),
+            object_names=tuple(c.name for c in env.scene.cubes),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "obs_mode": self.obs_mode,
+            "observation": {k: [list(s), d] for k, (s, d) in self.observation.items()},
+            "action_dim": self.action_dim,
+            "episode_length": self.episode_length,
+            "object_names": list(self.object_names),
+        }
+
+
+@dataclass
+class EpisodePlan:
+    """What the next training episode is for: ``mode`` and, for ``achieve``, the goal observation."""
+
+    mode: str = "explore"
+    goal: Mapping[str, np.ndarray] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """A learning agent driven by :func:`poel_core.run.loop.run`.
+
+    ``state`` passed to :meth:`act` is the agent's own recurrent state (None at
+    the start of an episode); observations are single steps (no batch axis).
+    :meth:`state_dict` returns a nested structure of numpy arrays and
+    JSON-able values, so a checkpoint never pickles code.
+    """
+
+    def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:
+        """Choose explorer or achiever for training episode ``episode`` (goals come from ``replay``)."""
+        ...
+
+    def act(
+        self, obs: Mapping[str, np.ndarray], state: Any, mode: str, goal: Mapping[str, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, Any]:
+        """One action (action_dim,) in [-1, 1] and the next recurrent state."""
+        ...
+
+    def update(self, replay: Any, context: Any) -> dict[str, float]:
+        """One gradient update from replay; returns scalar metrics (losses must be finite)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None: ...

@@ -1,0 +1,98 @@
+"""``poel run``, ``poel eval`` and ``poel config show``: generic over agent and simulator plugins."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..registry import Command
+from . import output
+
+
+def commands() -> list[Command]:
+    return [
+        Command("run", "train an agent (or continue a run with --resume)", _run_args, _run, "core"),
+        Command("eval", "evaluate a run's latest checkpoint on the 24 goals", _eval_args, _eval, "core"),
+        Command("config show", "print an agent preset as key=value lines", _show_args, _show, "core"),
+    ]
+
+
+def _run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("--agent", default="lexa", help="agent backend (default: lexa)")
+    p.add_argument("--config", default="smoke", help="preset of the agent: smoke, cpu, paper (default: smoke)")
+    p.add_argument("--steps", type=int, default=None, help="total env steps (default: the preset's run.steps)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--logdir", default=None, help="run directory (default: runs/<agent>-<config>-<sim>-s<seed>)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --logdir")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (default: cpu)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the final evaluation as JSON")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..run import RunOptions, resolve_config, run
+
+    cfg = resolve_config(args.agent, args.config, args.set)
+    steps = args.steps if args.steps is not None else int(cfg["run"].get("steps", 1000))
+    logdir = args.logdir or f"runs/{args.agent}-{args.config}-{args.sim}-s{args.seed}"
+    opts = RunOptions(sim=args.sim, agent=args.agent, preset=args.config, steps=steps, seed=args.seed,
+                      logdir=logdir, resume=args.resume, device=args.device, progress=not args.no_progress,
+                      config=cfg)
+    result = run(opts)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"run directory: {logdir}")
+        _print_eval(result)
+    return 0
+
+
+def _print_eval(result: dict) -> None:
+    cats = result.get("categories", {})
+    if not cats:
+        print("no evaluation yet")
+        return
+    print(output.table(["category", "success"], [[k, f"{v:.2f}"] for k, v in cats.items()]))
+
+
+def _eval_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", help="a run directory written by 'poel run'")
+    p.add_argument("--episodes", type=int, default=1, help="episodes per goal (default: 1)")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from ..run import evaluate_run
+
+    result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"{result['run']}: {result['agent']} on {result['sim']}, {result['checkpoint']} (env step {result['step']})")
+    print(output.table(["goal", "success"], [[k, f"{v:.2f}"] for k, v in result["goals"].items()]))
+    print()
+    _print_eval(result)
+    return 0
+
+
+def _show_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--agent", default="lexa")
+    p.add_argument("--config", default="smoke")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--json", action="store_true")
+
+
+def _show(args: argparse.Namespace) -> int:
+    from ..config import flatten
+    from ..run import resolve_config
+
+    cfg = resolve_config(args.agent, args.config, args.set)
+    if args.json:
+        print(json.dumps(cfg, indent=2))
+    else:
+        for k, v in flatten(cfg).items():
+            print(f"{k}={json.dumps(v)}")
+    return 0

@@ -1,0 +1,317 @@
+"""The run loop: collect, update, evaluate, checkpoint, for any agent over any simulator.
+
+Schedule (all counts are env steps): the first ``run.prefill`` steps take
+uniform random actions; then ``run.pretrain`` updates run once, and one
+update follows every ``run.train_every`` steps. Evaluation on the goal suite
+runs every ``run.eval_every`` steps (0: only at the end) and a checkpoint is
+written every ``run.checkpoint_every`` steps, both at episode boundaries, so
+a checkpoint never holds a half episode and a killed run loses at most the
+steps since its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..agent import EnvSpec, EpisodePlan
+from ..errors import ConfigError, PoelError
+from ..reward import RewardContext
+from . import checkpoint, metrics
+from .config import resolve_config
+from .evaluate import evaluate
+from .replay import Replay
+from .rundir import RunDir
+
+
+class NonFiniteLoss(PoelError):
+    """An update produced NaN or inf; the run stops before checkpointing it."""
+
+
+@dataclass
+class RunOptions:
+    """Everything ``poel run`` passes in.
+
+    ``relevant``: purpose-relevant object names (in the reward context and for
+    ``env.init=near_relevant``); ``detected``: detected object names (for
+    ``env.init=near_detected``); ``callbacks``: objects with optional
+    ``step_fields(info, plan) -> {field: array}`` (extra replay fields) and
+    ``episode_metrics(summary) -> {name: number}`` (extra logged numbers).
+    """
+
+    sim: str
+    agent: str
+    preset: str = "smoke"
+    steps: int = 1000
+    seed: int = 0
+    logdir: str = "runs/run"
+    resume: bool = False
+    overrides: Sequence[str] = ()
+    device: str = "cpu"
+    progress: bool = True
+    relevant: Sequence[str] = ()
+    detected: Sequence[str] = ()
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    callbacks: Sequence[Any] = ()
+    config: Mapping[str, Any] | None = None  # a resolved config instead of preset + overrides
+
+
+def make_env(sim: str, cfg: Mapping[str, Any]) -> Any:
+    from ..env import TabletopEnv
+
+    env_cfg = cfg["env"]
+    return TabletopEnv(sim=sim, obs_mode=env_cfg["obs_mode"], episode_length=env_cfg["episode_length"])
+
+
+def make_agent(name: str, spec: EnvSpec, cfg: Mapping[str, Any], device: str, seed: int) -> Any:
+    from ..registry import get_registry
+
+    return get_registry().create("agent", name, spec=spec, config=dict(cfg), device=device, seed=seed)
+
+
+def _record(obs: Mapping[str, np.ndarray], action: np.ndarray, info: Mapping[str, Any], first: bool,
+            explore: bool, names: Sequence[str], heights: Mapping[str, float]) -> dict[str, np.ndarray]:
+    rec = {k: np.asarray(v) for k, v in obs.items()}
+    rec["action"] = np.asarray(action, dtype=np.float32)
+    rec["is_first"] = np.bool_(first)
+    rec["explore"] = np.uint8(explore)
+    rec["ee_position"] = np.asarray(info["ee_position"], dtype=np.float32)
+    rec["objects"] = np.stack([info["object_positions"][n] for n in names]).astype(np.float32)  # (N, 3)
+    rec["initial_heights"] = np.array([heights[n] for n in names], dtype=np.float32)  # (N,)
+    return rec
+
+
+def _reset_options(cfg: Mapping[str, Any], opts: RunOptions, rng: np.random.Generator) -> dict[str, Any]:
+    init = cfg["env"]["init"]
+    if init == "home":
+        return {}
+    pool = list(opts.relevant if init == "near_relevant" else opts.detected)
+    if not pool:
+        raise ConfigError(f"env.init={init} needs {'relevant' if init == 'near_relevant' else 'detected'} objects",
+                          "give a purpose that selects objects, or set env.init=home")
+    return {"init": "near", "object": pool[int(rng.integers(len(pool)))]}
+
+
+class _Progress:
+    """tqdm over env steps with updates/s, main losses and the last evaluation."""
+
+    def __init__(self, total: int, initial: int, enabled: bool) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="step", dynamic_ncols=True, smoothing=0.05)
+        self.last = initial
+
+    def update(self, step: int, postfix: Mapping[str, Any]) -> None:
+        if self.bar is not None:
+            self.bar.update(step - self.last)
+            self.bar.set_postfix(postfix, refresh=False)
+        self.last = step
+
+    def write(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.write(text)
+        else:
+            print(text)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _check_finite(values: Mapping[str, float], step: int, last_ckpt: str | None) -> None:
+    bad = [k for k, v in values.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        where = f"the last good checkpoint is {last_ckpt}" if last_ckpt else "no checkpoint was written yet"
+        raise NonFiniteLoss(f"non-finite {', '.join(bad)} at env step {step}; the run stopped ({where})",
+                            "lower the learning rates or check the inputs, then resume")
+
+
+def _main_losses(values: Mapping[str, float], keys: Sequence[str]) -> dict[str, str]:
+    return {k.split("/")[-1] if len(keys) < 2 else k: f"{values[k]:.3g}" for k in keys if k in values}
+
+
+def run(opts: RunOptions) -> dict[str, Any]:
+    """Train (or continue) one run; returns the final evaluation."""
+    cfg = dict(opts.config) if opts.config is not None else resolve_config(opts.agent, opts.preset, opts.overrides)
+    rd = RunDir(opts.logdir)
+    meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
+    resumed = rd.prepare(meta, opts.resume)
+    env = make_env(opts.sim, cfg)
+    spec = EnvSpec.from_env(env)
+    names = spec.object_names
+    agent = make_agent(opts.agent, spec, cfg, opts.device, opts.seed)
+    run_cfg, env_cfg, rep_cfg = cfg["run"], cfg["env"], cfg["replay"]
+    replay = Replay(rd.replay, rep_cfg["capacity"], rep_cfg["on_disk"])
+    rng = np.random.default_rng(opts.seed)
+    counters = {"step": 0, "episode": 0, "updates": 0, "pretrained": False, "last_eval": -1, "wall": 0.0}
+    last_ckpt: str | None = None
+    if resumed:
+        found = checkpoint.load_latest(rd.checkpoints)
+        if found is not None:
+            path, _, state = found
+            agent.load_state_dict(state["agent"])
+            replay.restore(state["replay"])
+            rng.bit_generator.state = state["rng"]
+            counters.update(state["counters"])
+            last_ckpt = path.name
+            metrics.truncate_after(rd.metrics, counters["step"])
+        else:
+            replay.prune(())
+            metrics.truncate_after(rd.metrics, -1)
+    context = RewardContext(relevant=tuple(opts.relevant), object_names=names, extra=dict(opts.extra))
+    log = metrics.MetricsLog(rd.metrics, rd.tb)
+    progress = _Progress(opts.steps, counters["step"], opts.progress)
+    if resumed and last_ckpt:
+        progress.write(f"resumed {rd.path} from {last_ckpt} at env step {counters['step']}")
+    repeat = int(env_cfg["action_repeat"])
+    progress_keys = list(getattr(agent, "progress_keys", ()))
+    pending: dict[str, list[float]] = {}
+    last_log = counters["step"]
+    t_start, upd_t, upd_n = time.time(), 0.0, 0
+    t_log = t_start
+    wall0 = counters["wall"]
+    last_eval: dict[str, Any] | None = None
+
+    def do_eval(step: int) -> dict[str, Any]:
+        result = evaluate(env, agent, run_cfg["eval_episodes"], run_cfg["eval_goals"], seed=10_000 + step,
+                          action_repeat=repeat)
+        rd.write_json(f"eval/step_{step:010d}.json", {"step": step, **result})
+        log.log(step, {f"eval/{k}": v for k, v in result["categories"].items()})
+        counters["last_eval"] = step
+        return result
+
+    def do_checkpoint(step: int) -> str:
+        counters["wall"] = wall0 + time.time() - t_start
+        state = {"agent": agent.state_dict(), "replay": replay.state(), "rng": rng.bit_generator.state,
+                 "counters": dict(counters)}
+        path = checkpoint.save(rd.checkpoints, step, state, keep=run_cfg["keep_checkpoints"])
+        keep: set[int] = set()
+        for p in checkpoint.list_checkpoints(rd.checkpoints):
+            try:
+                keep |= set(json.loads((p / "state.json").read_text())["state"]["replay"]["ids"])
+            except (OSError, ValueError, KeyError):
+                continue
+        replay.prune(keep)
+        return path.name
+
+    try:
+        while counters["step"] < opts.steps:
+            step0 = counters["step"]
+            prefill = step0 < run_cfg["prefill"]
+            plan = EpisodePlan("explore") if prefill else agent.plan_episode(counters["episode"], replay, rng)
+            ep_seed = int(opts.seed) * 1_000_003 + int(counters["episode"])
+            obs, info = env.reset(seed=ep_seed, options=_reset_options(cfg, opts, rng))
+            heights = env.initial_heights
+            zero = np.zeros(spec.action_dim, dtype=np.float32)
+            rec = _record(obs, zero, info, True, plan.mode == "explore", names, heights)
+            for cb in opts.callbacks:
+                if hasattr(cb, "step_fields"):
+                    rec.update(cb.step_fields(info, plan))
+            replay.add(rec)
+            state = None
+            for _ in range(spec.episode_length):
+                if counters["step"] < run_cfg["prefill"]:
+                    action = rng.uniform(-1, 1, spec.action_dim).astype(np.float32)
+                else:
+                    action, state = agent.act(obs, state, mode=plan.mode, goal=plan.goal)
+                truncated = False
+                for _ in range(repeat):
+                    obs, _, _, truncated, info = env.step(action)
+                    counters["step"] += 1
+                    if truncated:
+                        break
+                rec = _record(obs, action, info, False, plan.mode == "explore", names, heights)
+                for cb in opts.callbacks:
+                    if hasattr(cb, "step_fields"):
+                        rec.update(cb.step_fields(info, plan))
+                replay.add(rec)
+                step = counters["step"]
+                if step >= run_cfg["prefill"] and replay.num_episodes > 0:
+                    n = 0
+                    if not counters["pretrained"]:
+                        n, counters["pretrained"] = int(run_cfg["pretrain"]), True
+                    elif step % run_cfg["train_every"] < repeat:
+                        n = 1
+                    for _ in range(n):
+                        t0 = time.time()
+                        values = agent.update(replay, context)
+                        upd_t += time.time() - t0
+                        upd_n += 1
+                        counters["updates"] += 1
+                        _check_finite(values, step, last_ckpt)
+                        for k, v in values.items():
+                            pending.setdefault(k, []).append(float(v))
+                if truncated or step >= opts.steps:
+                    break
+            replay.end_episode()
+            counters["episode"] += 1
+            step = counters["step"]
+            summary = {"episode/mode_" + plan.mode: 1.0, "episode/length": float(step - step0)}
+            for cb in opts.callbacks:
+                if hasattr(cb, "episode_metrics"):
+                    summary.update(cb.episode_metrics(summary))
+            final = step >= opts.steps
+            if step - last_log >= run_cfg["log_every"] or final:
+                now = time.time()
+                row = {k: float(np.mean(v)) for k, v in pending.items()}
+                row |= summary | {"updates": counters["updates"], "episodes": counters["episode"],
+                                  "perf/updates_per_s": upd_n / upd_t if upd_t else 0.0,
+                                  "perf/env_steps_per_s": (step - last_log) / max(now - t_log, 1e-9)}
+                log.log(step, row)
+                pending, last_log, t_log = {}, step, now
+            every = int(run_cfg["eval_every"])
+            due = every > 0 and step >= run_cfg["prefill"] and step // every > max(counters["last_eval"], 0) // every
+            if due or (final and counters["last_eval"] != step):
+                last_eval = do_eval(step)
+                progress.write(f"step {step}: eval " + ", ".join(f"{k} {v:.2f}" for k, v in
+                                                                last_eval["categories"].items()))
+            if step // int(run_cfg["checkpoint_every"]) > step0 // int(run_cfg["checkpoint_every"]) or final:
+                last_ckpt = do_checkpoint(step)
+            postfix = {"upd/s": f"{upd_n / upd_t:.2f}" if upd_t else "-"}
+            postfix |= _main_losses({k: v[-1] for k, v in pending.items()}, progress_keys)
+            if last_eval is not None:
+                postfix["eval"] = f"{last_eval['categories']['all']:.2f}"
+            progress.update(step, postfix)
+        if last_eval is None:
+            last_eval = _latest_eval(rd)
+        return last_eval or {}
+    finally:
+        progress.close()
+        log.close()
+        env.close()
+
+
+def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
+    files = sorted(rd.evals.glob("step_*.json")) if rd.evals.exists() else []
+    return json.loads(files[-1].read_text()) if files else None
+
+
+def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
+                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Evaluate the latest checkpoint of a run directory on the goal suite."""
+    rd = RunDir(logdir)
+    meta = rd.read()
+    cfg = meta["config"]
+    found = checkpoint.load_latest(rd.checkpoints)
+    if found is None:
+        raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
+    path, step, state = found
+    env = make_env(meta["sim"], cfg)
+    try:
+        agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
+        agent.load_state_dict(state["agent"])
+        result = evaluate(env, agent, episodes, cfg["run"]["eval_goals"], seed=20_000,
+                          action_repeat=int(cfg["env"]["action_repeat"]))
+    finally:
+        env.close()
+    return {"run": str(rd.path), "checkpoint": path.name, "step": step, "sim": meta["sim"], "agent": meta["agent"],
+            **result}

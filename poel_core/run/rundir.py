@@ -1,0 +1,101 @@
+"""The run directory: one configuration, its logs, replay chunks, checkpoints and evaluations.
+
+Layout::
+
+    RUN/run.json          simulator, agent, seed and the full configuration (JSON)
+    RUN/metrics.jsonl     one JSON object per logged step
+    RUN/tb/               TensorBoard event files
+    RUN/replay/ep_*/      replay chunks (one per episode, .npy per field)
+    RUN/checkpoints/ckpt_*/  arrays.npz + state.json
+    RUN/eval/step_*.json  evaluations during training
+
+A directory is never silently reused with another configuration: starting
+into one that holds a run needs ``--resume``, and a resume whose
+configuration differs is an error that lists every differing key.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, PoelError
+from .config import differences
+
+RUN_FILE = "run.json"
+
+
+class RunDir:
+    """Paths of one run and the checks that protect them."""
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+
+    @property
+    def run_file(self) -> Path:
+        return self.path / RUN_FILE
+
+    @property
+    def metrics(self) -> Path:
+        return self.path / "metrics.jsonl"
+
+    @property
+    def tb(self) -> Path:
+        return self.path / "tb"
+
+    @property
+    def replay(self) -> Path:
+        return self.path / "replay"
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.path / "checkpoints"
+
+    @property
+    def evals(self) -> Path:
+        return self.path / "eval"
+
+    def exists(self) -> bool:
+        return self.run_file.exists()
+
+    def read(self) -> dict[str, Any]:
+        """The recorded run description (``sim``, ``agent``, ``seed``, ``config``)."""
+        if not self.exists():
+            raise PoelError(f"{self.path} is not a run directory (no {RUN_FILE})", "pass the --logdir of a poel run")
+        try:
+            return json.loads(self.run_file.read_text())
+        except json.JSONDecodeError as exc:
+            raise PoelError(f"{self.run_file} is not valid JSON: {exc}", "the run directory was modified") from None
+
+    def prepare(self, meta: Mapping[str, Any], resume: bool) -> bool:
+        """Create or check the directory for ``meta``; returns True when an existing run continues."""
+        if self.exists():
+            if not resume:
+                raise ConfigError(f"run directory {self.path} already holds a run",
+                                  "pass --resume to continue it, or choose another --logdir")
+            diffs = differences(self.read(), meta)
+            if diffs:
+                raise ConfigError(
+                    f"run directory {self.path} was made with a different configuration: " + "; ".join(diffs),
+                    "resume with the original options, or choose another --logdir",
+                )
+            return True
+        if self.path.exists() and any(self.path.iterdir()):
+            raise ConfigError(f"{self.path} exists and is not a poel run directory", "choose another --logdir")
+        self.path.mkdir(parents=True, exist_ok=True)
+        tmp = self.run_file.with_suffix(".tmp")
+        tmp.write_text(json.dumps(dict(meta), indent=2))
+        os.replace(tmp, self.run_file)
+        return False
+
+    def write_json(self, relative: str, data: Any) -> Path:
+        """Atomically write a JSON file inside the run directory."""
+        target = self.path / relative
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_suffix(target.suffix + ".tmp")
+        tmp.write_text(json.dumps(data, indent=2))
+        os.replace(tmp, target)
+        return target
