@@ -83,7 +83,22 @@ def _purpose_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speech", default="sphinx", help="speech backend for --audio (default: sphinx)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="option passed to the interpreter backend (repeatable)")
+    model = p.add_argument_group("model interpreters (e.g. llava); each flag is the interpreter option of its name")
+    model.add_argument("--model", help="GGUF file to run in process, or the server's model name with --server")
+    model.add_argument("--mmproj", help="CLIP projector GGUF of an in-process LLaVA model")
+    model.add_argument("--server", help="URL of a local model server, e.g. http://127.0.0.1:11434")
+    model.add_argument("--api", choices=["ollama", "openai"], help="the server's API (default: guessed from the port)")
     p.add_argument("--json", action="store_true", help="print JSON")
+
+
+MODEL_FLAGS = ("model", "mmproj", "server", "api")
+
+
+def interpreter_options(args: argparse.Namespace) -> dict[str, Any]:
+    """--option KEY=VALUE pairs plus the model flags that were given (flags win)."""
+    options = parse_options(args.option)
+    options.update({k: getattr(args, k) for k in MODEL_FLAGS if getattr(args, k, None) is not None})
+    return options
 
 
 def parse_options(items: list[str]) -> dict[str, Any]:
@@ -154,7 +169,14 @@ def _purpose(args: argparse.Namespace) -> int:
         text = args.text
     else:
         raise ConfigError("no purpose given", "pass it as text, e.g. poel purpose \"learn to lift blue cubes\"")
-    interpreter = registry.create("interpreter", args.interpreter, **parse_options(args.option))
+    options = interpreter_options(args)
+    try:
+        interpreter = registry.create("interpreter", args.interpreter, **options)
+    except TypeError as exc:  # a backend that takes no such option (e.g. --model given to rule)
+        if not options:
+            raise
+        raise ConfigError(f"interpreter {args.interpreter!r} does not take these options: {exc}",
+                          "drop them, or choose an interpreter that takes them (e.g. --interpreter llava)") from None
     result = interpreter.interpret(text, objects)
     payload = result.to_dict() | {"source": source}
     if args.json:
