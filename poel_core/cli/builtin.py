@@ -10,7 +10,7 @@ from typing import Any
 from ..errors import ConfigError, PoelError
 from ..records import SceneObject
 from ..registry import Command, get_registry
-from . import output
+from . import bench_sim, goals, output
 
 GROUP_HELP = {
     "goals": "the 24 evaluation goals: list, render, verify",
@@ -25,6 +25,8 @@ def commands() -> list[Command]:
         Command("purpose", "ask an interpreter which scene objects serve a purpose", _purpose_args, _purpose, "core"),
         Command("goals list", "list the 24 evaluation goals", _goals_args, _goals_list, "core"),
         Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
+        *goals.commands(),
+        *bench_sim.commands(),
     ] + _run_commands()
 
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_sim_pybullet.plugin import CAPABILITIES
 
 from poel_core.registry import create, get_registry
 from poel_core.testing import SimulatorConformance, check_simulator
-from poel_sim_pybullet.plugin import CAPABILITIES
 
 
 @pytest.fixture(scope="module")
@@ -39,11 +39,11 @@ def test_depth_unprojects_onto_the_table(simulator):
     table[:52] = False  # rows 52-61 see only the table top (cubes and robot are higher up,
     table[62:] = False  # the last two rows see the front face of the table slab)
     rows, cols = np.nonzero(table)
-    heights = [cam.unproject(u, v, frame.depth[v, u])[2] for v, u in zip(rows[::7], cols[::7])]
+    heights = [cam.unproject(u, v, frame.depth[v, u])[2] for v, u in zip(rows[::7], cols[::7], strict=True)]
     assert len(heights) > 20
     assert np.max(np.abs(heights)) < 0.01
     ys, xs = np.nonzero(frame.mask("red_cube"))
-    top = [cam.unproject(u, v, frame.depth[v, u])[2] for v, u in zip(ys, xs)]
+    top = [cam.unproject(u, v, frame.depth[v, u])[2] for v, u in zip(ys, xs, strict=True)]
     assert 0.0 < np.median(top) <= 0.055  # the visible faces of a 5 cm cube
 
 
