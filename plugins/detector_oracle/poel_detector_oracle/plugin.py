@@ -1,0 +1,23 @@
+"""Entry point of the ``oracle`` detector plugin."""
+
+from __future__ import annotations
+
+from poel_core import DetectorBackend, hookimpl
+
+
+def _make(**options: object):
+    from .oracle import OracleDetector
+
+    return OracleDetector(**options)  # type: ignore[arg-type]
+
+
+@hookimpl
+def poel_detectors():
+    return [
+        DetectorBackend(
+            "oracle",
+            _make,
+            "simulator ground truth: boxes from segmentation, 3D positions from state (fast CPU default)",
+            {"3d", "ground_truth", "offline"},
+        )
+    ]
