@@ -14,7 +14,7 @@ device=..., **options)`` and uses it in two places:
   term: ``features`` (B, T, F) and ``stoch`` (B, T, S) are the world model's
   posterior (detached), ``action[:, t]`` is the action that led to
   observation t (zero at an episode start), and the replay's ground-truth
-  fields ride along: ``ee_position`` (B, T, 3), ``objects`` (B, T, N, 3) in
+  fields ride along: ``ee_position`` (B, T, 3), ``object_positions`` (B, T, N, 3) in
   the order of ``context.object_names``, ``initial_heights`` (B, T, N),
   ``is_first`` (B, T). Label heads (proximity, lifting) compute their labels
   from those fields and train on (features, labels) pairs.
@@ -35,7 +35,7 @@ class RewardContext:
     """What a term may read besides the batch.
 
     ``relevant``: the purpose-relevant object names (empty for LEXA);
-    ``object_names``: the order of the ``objects`` axis in batches;
+    ``object_names``: the order of the ``object_positions`` axis in batches;
     ``initial_heights``: object heights at the episode start (for lifting);
     ``extra``: anything a later stage adds (detections, the interpretation).
     """
@@ -51,8 +51,8 @@ class RewardTerm(Protocol):
     """A term of the explorer's reward.
 
     ``needs`` names the batch keys it reads (e.g. {"features"} or
-    {"ee_position", "objects"}); ``learned`` says whether it has parameters
-    trained by :meth:`train_step` (and checkpointed by ``state_dict``).
+    {"ee_position", "object_positions"}); ``learned`` says whether it has parameters
+    trained by ``train_step`` (and saved by ``checkpoint``).
     """
 
     name: str
@@ -72,6 +72,10 @@ class LearnedRewardTerm(RewardTerm, Protocol):
         """One optimiser step on a real (B, T) batch; returns scalar metrics named ``<name>/<metric>``."""
         ...
 
-    def state_dict(self) -> dict[str, Any]: ...
+    def checkpoint(self) -> dict[str, Any]:
+        """Parameters and optimiser state as nested numpy arrays and JSON values."""
+        ...
 
-    def load_state_dict(self, state: Mapping[str, Any]) -> None: ...
+    def restore(self, state: Mapping[str, Any]) -> None:
+        """Inverse of :meth:`checkpoint` (exact)."""
+        ...

@@ -83,7 +83,7 @@ def _record(obs: Mapping[str, np.ndarray], action: np.ndarray, info: Mapping[str
     rec["is_first"] = np.bool_(first)
     rec["explore"] = np.uint8(explore)
     rec["ee_position"] = np.asarray(info["ee_position"], dtype=np.float32)
-    rec["objects"] = np.stack([info["object_positions"][n] for n in names]).astype(np.float32)  # (N, 3)
+    rec["object_positions"] = np.stack([info["object_positions"][n] for n in names]).astype(np.float32)  # (N, 3)
     rec["initial_heights"] = np.array([heights[n] for n in names], dtype=np.float32)  # (N,)
     return rec
 

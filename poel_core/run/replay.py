@@ -11,7 +11,7 @@ stored episode.
 Step fields (per step ``t``): the observation keys, ``action`` (the action
 that led to observation t, zeros at the reset), ``is_first``, ``explore``
 (1 when the explorer or the prefill acted), ``ee_position`` (3,),
-``objects`` (N, 3) positions and ``initial_heights`` (N,).
+``object_positions`` (N, 3) and ``initial_heights`` (N,).
 """
 
 from __future__ import annotations

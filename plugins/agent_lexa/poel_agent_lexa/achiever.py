@@ -1,0 +1,65 @@
+"""The achiever's goal reward: LEXA's temporal distance (default) or feature cosine.
+
+Temporal distance: D(e_i, e_j) regresses (j - i) / H for pairs i <= j of one
+imagined rollout (embeddings from the embed head), plus a fraction of
+negative pairs from different rollouts labelled 1; the reward is
+-D(embed_hat_t, goal_embedding). Cosine: cos(feat_t, goal_feat).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from .nets import mlp
+
+
+class Distance(nn.Module):
+    """D: concat(e_i, e_j) (..., 2E) -> predicted normalised time gap (...)."""
+
+    def __init__(self, embed_dim: int, cfg: Mapping[str, Any]) -> None:
+        super().__init__()
+        self.net = mlp(2 * embed_dim, 1, cfg["units"], cfg["layers"], act=nn.ReLU)
+        self.opt = torch.optim.Adam(self.parameters(), lr=cfg["lr"], eps=1e-5)
+        self.pairs, self.negatives, self.clip = cfg["pairs"], cfg["negatives"], cfg["clip"]
+
+    def forward(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([a, b], -1)).squeeze(-1)
+
+    def pairs_from(self, embeds: torch.Tensor, gen: torch.Generator | None = None) -> tuple[torch.Tensor, ...]:
+        """Random training pairs from rollouts (H + 1, N, E): (e_i, e_j, target)."""
+        steps, n = embeds.shape[:2]
+        horizon = steps - 1
+        dev = embeds.device
+        k = self.pairs
+        roll = torch.randint(0, n, (k,), device=dev, generator=gen)
+        i = torch.randint(0, steps, (k,), device=dev, generator=gen)
+        j = torch.randint(0, steps, (k,), device=dev, generator=gen)
+        i, j = torch.minimum(i, j), torch.maximum(i, j)
+        target = (j - i).float() / horizon
+        ei, ej = embeds[i, roll], embeds[j, roll]
+        neg = int(round(self.negatives * k))
+        if neg and n > 1:  # j from another rollout: "far away", labelled 1
+            other = (roll[:neg] + torch.randint(1, n, (neg,), device=dev, generator=gen)) % n
+            ej = torch.cat([ej[neg:], embeds[j[:neg], other]])
+            ei = torch.cat([ei[neg:], ei[:neg]])
+            target = torch.cat([target[neg:], torch.ones(neg, device=dev)])
+        return ei, ej, target
+
+    def train_step(self, embeds: torch.Tensor) -> dict[str, float]:
+        ei, ej, target = self.pairs_from(embeds.detach())
+        loss = 0.5 * (self(ei, ej) - target).pow(2).mean()
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.parameters(), self.clip)
+        self.opt.step()
+        return {"distance/loss": loss.item()}
+
+
+def cosine_reward(feat: torch.Tensor, goal_feat: torch.Tensor) -> torch.Tensor:
+    """cos(feat_t, goal_feat): (H, N, F) x (N, F) -> (H, N)."""
+    return F.cosine_similarity(feat, goal_feat.expand_as(feat), dim=-1)

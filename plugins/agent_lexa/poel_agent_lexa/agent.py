@@ -1,0 +1,232 @@
+"""The LEXA agent: world model + reward terms + explorer + achiever + distance net, one update per batch.
+
+Each update, on one (B, T) replay batch: the world model step; each learned
+reward term's step on the detached posterior (and the replay's ground
+truth); the explorer in imagination on the weighted sum of the terms; the
+achiever in imagination towards goals drawn from the same batch; the
+distance net on the achiever's imagined rollouts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from contextlib import nullcontext
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from poel_core.agent import EnvSpec, EpisodePlan
+from poel_core.errors import ConfigError
+from poel_core.reward import RewardContext
+
+from .achiever import Distance, cosine_reward
+from .behavior import ActorCritic
+from .rssm import RSSM, State
+from .tree import to_numpy, to_torch
+from .world_model import WorldModel
+
+OBS_KEYS = {"pixels": ("image",), "state": ("proprio", "objects")}
+
+
+class LexaAgent:
+    """The ``lexa`` agent (see :class:`poel_core.agent.Agent`)."""
+
+    progress_keys = ("wm/loss", "explorer/reward", "achiever/return")
+
+    def __init__(self, spec: EnvSpec, config: Mapping[str, Any], device: str = "cpu", seed: int = 0) -> None:
+        cfg = config["agent"]
+        self.cfg, self.spec = cfg, spec
+        self.batch, self.length = config["replay"]["batch"], config["replay"]["length"]
+        if device.startswith("cuda") and not torch.cuda.is_available():
+            raise ConfigError("--device cuda asked for, but torch sees no CUDA device", "use --device cpu")
+        self.device = torch.device(device)
+        if self.device.type == "cpu":
+            torch.set_num_threads(int(cfg["threads"]))
+        torch.manual_seed(seed)
+        self.rng = np.random.default_rng(seed + 104729)
+        self.obs_keys = OBS_KEYS[spec.obs_mode]
+        obs_dim = 0 if spec.obs_mode == "pixels" else 8 + 7 * len(spec.object_names)
+        a = spec.action_dim
+        m = cfg["model"]
+        self.wm = WorldModel(spec.obs_mode, obs_dim, a, m).to(self.device)
+        self.wm_opt = torch.optim.Adam(self.wm.parameters(), lr=m["lr"], eps=m["eps"])
+        feat = self.wm.rssm.feat_dim
+        self.terms = self._make_terms(cfg["explorer"], feat, m["stoch"], a)
+        self.weights = dict(cfg["explorer"]["rewards"])
+        self.explorer = ActorCritic(feat, 0, a, cfg["explorer"]).to(self.device)
+        self.goal_reward = cfg["achiever"]["reward"]
+        if self.goal_reward not in ("temporal", "cosine"):
+            raise ConfigError(f"agent.achiever.reward {self.goal_reward!r} is not valid", "use temporal or cosine")
+        goal_dim = self.wm.embed_dim if self.goal_reward == "temporal" else feat
+        self.achiever = ActorCritic(feat, goal_dim, a, cfg["achiever"]).to(self.device)
+        self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
+        self.precision = cfg["precision"]
+        self.updates = 0
+
+    # ------------------------------------------------------------------ construction
+    def _make_terms(self, cfg: Mapping[str, Any], feat: int, stoch: int, action: int) -> dict[str, Any]:
+        from poel_core.registry import get_registry
+
+        registry = get_registry()
+        terms = {}
+        for name in cfg["rewards"]:
+            options = dict(cfg["reward_options"].get(name, {}))
+            terms[name] = registry.create("reward", name, feature_dim=feat, stoch_dim=stoch, action_dim=action,
+                                          device=str(self.device), **options)
+        if not terms:
+            raise ConfigError("agent.explorer.rewards is empty", "give the explorer at least one reward term")
+        return terms
+
+    def _autocast(self):
+        if self.precision == "bf16":
+            return torch.autocast(self.device.type, dtype=torch.bfloat16)
+        return nullcontext()
+
+    # ------------------------------------------------------------------ acting
+    def _obs(self, obs: Mapping[str, np.ndarray], lead: int = 1) -> dict[str, torch.Tensor]:
+        out = {}
+        for k in self.obs_keys:
+            v = torch.as_tensor(np.asarray(obs[k]), device=self.device)
+            out[k] = v if v.dtype == torch.uint8 else v.float()
+        return out
+
+    def _goal_vector(self, goal: Mapping[str, np.ndarray]) -> torch.Tensor:
+        """The achiever's goal input (1, G): the goal's embedding, or its one-frame posterior feature."""
+        obs = {k: v.unsqueeze(0) for k, v in self._obs(goal).items()}
+        embed = self.wm.embed(obs)
+        if self.goal_reward == "temporal":
+            return embed
+        rssm = self.wm.rssm
+        post, _ = rssm.obs_step(rssm.initial(1, self.device), torch.zeros(1, self.spec.action_dim,
+                                                                          device=self.device), embed, sample=False)
+        return RSSM.feat(post)
+
+    def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:
+        every = int(self.cfg["achieve_every"])
+        if every > 0 and episode % every == every - 1 and replay.num_episodes:
+            frame = replay.sample_frames(1, rng, self.obs_keys)
+            return EpisodePlan("achieve", {k: v[0] for k, v in frame.items()})
+        return EpisodePlan("explore")
+
+    @torch.no_grad()
+    def act(self, obs: Mapping[str, np.ndarray], state: Any, mode: str,
+            goal: Mapping[str, np.ndarray] | None = None) -> tuple[np.ndarray, Any]:
+        rssm = self.wm.rssm
+        if state is None:
+            latent = rssm.initial(1, self.device)
+            prev = torch.zeros(1, self.spec.action_dim, device=self.device)
+            goal_vec = self._goal_vector(goal) if mode != "explore" and goal is not None else None
+        else:
+            latent, prev, goal_vec = state
+        embed = self.wm.embed({k: v.unsqueeze(0) for k, v in self._obs(obs).items()})
+        latent, _ = rssm.obs_step(latent, prev, embed)
+        feat = RSSM.feat(latent)
+        if mode == "explore" or goal_vec is None:
+            action = self.explorer.policy(feat, None, sample=True)
+        else:
+            action = self.achiever.policy(feat, goal_vec, sample=mode != "eval")
+        return action[0].cpu().numpy().astype(np.float32), (latent, action, goal_vec)
+
+    # ------------------------------------------------------------------ learning
+    def _batch(self, replay: Any) -> dict[str, torch.Tensor]:
+        data = replay.sample(self.batch, self.length, self.rng)
+        out = {}
+        for k, v in data.items():
+            t = torch.as_tensor(np.ascontiguousarray(v), device=self.device)
+            out[k] = t if t.dtype in (torch.uint8, torch.bool) else t.float()
+        return out
+
+    def update(self, replay: Any, context: RewardContext | None = None) -> dict[str, float]:
+        return self.update_on(self._batch(replay), context or RewardContext())
+
+    def update_on(self, batch: Mapping[str, torch.Tensor], context: RewardContext) -> dict[str, float]:
+        """One full update on a (B, T) batch of tensors."""
+        m = self.cfg["model"]
+        with self._autocast():
+            wm_loss, post, embed, metrics = self.wm.loss(batch)
+        self.wm_opt.zero_grad(set_to_none=True)
+        wm_loss.backward()
+        metrics["wm/grad_norm"] = nn.utils.clip_grad_norm_(self.wm.parameters(), m["clip"])
+        self.wm_opt.step()
+        out = {k: float(v) for k, v in metrics.items()}
+        post = {k: v.detach().float() for k, v in post.items()}
+        embed = embed.detach().float()
+        real = dict(batch) | {"features": RSSM.feat(post), "stoch": post["stoch"]}
+        for term in self.terms.values():
+            if getattr(term, "learned", False):
+                out |= term.train_step(real, context)
+        start: State = {k: v.reshape(-1, v.shape[-1]) for k, v in post.items()}  # (N = B T, ...)
+        term_modules = tuple(t for t in self.terms.values() if isinstance(t, nn.Module))
+
+        def explore_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
+            imagined = {"features": traj["feat"][1:], "action": traj["action"]}
+            return sum(w * self.terms[name](imagined, context) for name, w in self.weights.items())
+
+        with self._autocast():
+            ex, _ = self.explorer.train_step(self.wm.rssm, start, explore_reward, frozen_modules=term_modules)
+        out |= {f"explorer/{k}": v for k, v in ex.items()}
+
+        flat_embed = embed.reshape(-1, embed.shape[-1])
+        perm = torch.as_tensor(self.rng.permutation(flat_embed.shape[0]), device=self.device)
+        if self.goal_reward == "temporal":
+            goal = flat_embed[perm]
+
+            def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
+                return -self.distance(self.wm.embed_head(traj["feat"][1:]), goal.expand(traj["feat"].shape[0] - 1,
+                                                                                         *goal.shape))
+        else:
+            goal = RSSM.feat(start)[perm]
+
+            def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
+                return cosine_reward(traj["feat"][1:], goal)
+
+        with self._autocast():
+            ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,
+                                                 frozen_modules=(self.wm.embed_head, self.distance))
+        out |= {f"achiever/{k}": v for k, v in ach.items()}
+        if self.goal_reward == "temporal":
+            with torch.no_grad():
+                embeds = self.wm.embed_head(traj["feat"]).float()  # (H + 1, N, E)
+            out |= self.distance.train_step(embeds)
+        self.updates += 1
+        return out
+
+    # ------------------------------------------------------------------ checkpoints
+    def _modules(self) -> dict[str, Any]:
+        return {"wm": self.wm, "wm_opt": self.wm_opt, "explorer": self.explorer, "achiever": self.achiever,
+                "distance": self.distance,
+                "explorer_opt": [self.explorer.actor_opt, self.explorer.value_opt],
+                "achiever_opt": [self.achiever.actor_opt, self.achiever.value_opt], "distance_opt": self.distance.opt}
+
+    def state_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name, obj in self._modules().items():
+            if isinstance(obj, list):
+                out[name] = [to_numpy(o.state_dict()) for o in obj]
+            else:
+                out[name] = to_numpy(obj.state_dict())
+        out["terms"] = {n: t.checkpoint() for n, t in self.terms.items() if getattr(t, "learned", False)}
+        out["counters"] = {"updates": self.updates, "explorer": self.explorer.updates,
+                           "achiever": self.achiever.updates}
+        out["rng"] = self.rng.bit_generator.state
+        out["torch_rng"] = torch.get_rng_state().numpy().copy()
+        return out
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        for name, obj in self._modules().items():
+            if isinstance(obj, list):
+                for o, s in zip(obj, state[name], strict=True):
+                    o.load_state_dict(to_torch(s, "cpu"))
+            elif isinstance(obj, torch.optim.Optimizer):
+                obj.load_state_dict(to_torch(state[name], "cpu"))
+            else:
+                obj.load_state_dict(to_torch(state[name], str(self.device)))
+        for n, t in self.terms.items():
+            if getattr(t, "learned", False):
+                t.restore(state["terms"][n])
+        c = state["counters"]
+        self.updates, self.explorer.updates, self.achiever.updates = c["updates"], c["explorer"], c["achiever"]
+        self.rng.bit_generator.state = dict(state["rng"])
+        torch.set_rng_state(torch.from_numpy(np.array(state["torch_rng"], dtype=np.uint8)))

@@ -1,0 +1,83 @@
+"""Building blocks: MLPs, the 64x64 conv encoder/decoder, the action distribution."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+
+def mlp(inp: int, out: int, units: int, layers: int, act: type[nn.Module] = nn.ELU) -> nn.Sequential:
+    """``layers`` hidden layers of ``units`` then a linear output (out=0: no output layer)."""
+    mods: list[nn.Module] = []
+    size = inp
+    for _ in range(layers):
+        mods += [nn.Linear(size, units), act()]
+        size = units
+    if out:
+        mods.append(nn.Linear(size, out))
+    return nn.Sequential(*mods)
+
+
+class ConvEncoder(nn.Module):
+    """(..., 64, 64, 3) uint8 -> (..., 1024): 4 convs, kernel 4, stride 2, depth 32/64/128/256, ELU."""
+
+    def __init__(self, depth: int = 32) -> None:
+        super().__init__()
+        chans = [3, depth, 2 * depth, 4 * depth, 8 * depth]
+        self.convs = nn.ModuleList(nn.Conv2d(a, b, 4, 2) for a, b in zip(chans[:-1], chans[1:], strict=True))
+        self.out_dim = 8 * depth * 4
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        lead = image.shape[:-3]
+        x = image.reshape(-1, *image.shape[-3:]).permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (N, 3, 64, 64)
+        x = x.contiguous(memory_format=torch.channels_last)
+        for conv in self.convs:
+            x = F.elu(conv(x))
+        return x.reshape(*lead, -1)  # (..., 1024)
+
+
+class ConvDecoder(nn.Module):
+    """(..., F) -> (..., 64, 64, 3) image mean in [-0.5, 0.5] units: dense, 1x1x1024, transposed convs 5,5,6,6."""
+
+    def __init__(self, feat: int, depth: int = 32) -> None:
+        super().__init__()
+        self.fc = nn.Linear(feat, 32 * depth)
+        chans = [32 * depth, 4 * depth, 2 * depth, depth, 3]
+        kernels = [5, 5, 6, 6]
+        self.deconvs = nn.ModuleList(
+            nn.ConvTranspose2d(a, b, k, 2) for a, b, k in zip(chans[:-1], chans[1:], kernels, strict=True)
+        )
+
+    def forward(self, feat: torch.Tensor) -> torch.Tensor:
+        lead = feat.shape[:-1]
+        x = self.fc(feat.reshape(-1, feat.shape[-1]))[:, :, None, None]  # (N, 1024, 1, 1)
+        x = x.contiguous(memory_format=torch.channels_last)
+        for i, deconv in enumerate(self.deconvs):
+            x = deconv(x)
+            if i < len(self.deconvs) - 1:
+                x = F.elu(x)
+        return x.permute(0, 2, 3, 1).reshape(*lead, 64, 64, 3)
+
+
+class Actor(nn.Module):
+    """Tanh-mean Gaussian clipped to [-1, 1] with a straight-through gradient; std = 2 sigmoid(x/2) + 0.1."""
+
+    def __init__(self, inp: int, action_dim: int, units: int, layers: int) -> None:
+        super().__init__()
+        self.net = mlp(inp, 2 * action_dim, units, layers)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mean, std = self.net(x).chunk(2, -1)
+        return torch.tanh(mean), 2 * torch.sigmoid(std / 2) + 0.1
+
+    @staticmethod
+    def sample(mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+        """Reparameterised sample kept in [-1, 1]; the clip passes the gradient straight through."""
+        x = mean + std * torch.randn_like(mean)
+        return x + (x.clamp(-0.999, 0.999) - x).detach()
+
+    @staticmethod
+    def entropy(std: torch.Tensor) -> torch.Tensor:
+        """Entropy of the unclipped Gaussian (the truncation's correction is ignored), summed over dims."""
+        return (0.5 * torch.log(2 * torch.pi * torch.e * std.pow(2))).sum(-1)

@@ -1,0 +1,116 @@
+"""LEXA's recurrent state-space model: a LayerNorm GRU (deter) and a Gaussian stochastic state.
+
+A state is a dict of ``mean``, ``std``, ``stoch`` (..., S) and ``deter``
+(..., D); ``feat = [stoch, deter]`` (..., S + D) is what every head reads.
+The prior comes from the GRU alone (used in imagination), the posterior
+also sees the observation embedding.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+State = dict[str, torch.Tensor]
+
+
+class LayerNormGRUCell(nn.Module):
+    """The GRU of DreamerV2: one fused linear, LayerNorm, update gate biased towards keeping."""
+
+    def __init__(self, inp: int, size: int) -> None:
+        super().__init__()
+        self.linear = nn.Linear(inp + size, 3 * size, bias=False)
+        self.norm = nn.LayerNorm(3 * size)
+        self.size = size
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+        parts = self.norm(self.linear(torch.cat([x, h], -1)))
+        reset, cand, update = parts.chunk(3, -1)
+        reset = torch.sigmoid(reset)
+        cand = torch.tanh(reset * cand)
+        update = torch.sigmoid(update - 1)
+        return update * cand + (1 - update) * h
+
+
+def _gaussian(x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    mean, std = x.chunk(2, -1)
+    return mean, 2 * torch.sigmoid(std / 2) + 0.1
+
+
+class RSSM(nn.Module):
+    """Prior p(s_t | h_t), posterior q(s_t | h_t, e_t), GRU h_t = f(h_{t-1}, s_{t-1}, a_{t-1})."""
+
+    def __init__(self, action_dim: int, embed_dim: int, stoch: int = 50, deter: int = 200, hidden: int = 200) -> None:
+        super().__init__()
+        self.stoch, self.deter = stoch, deter
+        self.img_in = nn.Linear(stoch + action_dim, hidden)
+        self.cell = LayerNormGRUCell(hidden, deter)
+        self.img_out = nn.Sequential(nn.Linear(deter, hidden), nn.ELU(), nn.Linear(hidden, 2 * stoch))
+        self.obs_out = nn.Sequential(nn.Linear(deter + embed_dim, hidden), nn.ELU(), nn.Linear(hidden, 2 * stoch))
+
+    @property
+    def feat_dim(self) -> int:
+        return self.stoch + self.deter
+
+    def initial(self, n: int, device: torch.device | str) -> State:
+        z = torch.zeros(n, self.stoch, device=device)
+        return {"mean": z, "std": z + 1.0, "stoch": z, "deter": torch.zeros(n, self.deter, device=device)}
+
+    @staticmethod
+    def feat(state: State) -> torch.Tensor:
+        return torch.cat([state["stoch"], state["deter"]], -1)
+
+    def img_step(self, prev: State, action: torch.Tensor, sample: bool = True) -> State:
+        """Prior of the next state from the previous state and action: (N, ...) -> (N, ...)."""
+        x = F.elu(self.img_in(torch.cat([prev["stoch"], action], -1)))
+        deter = self.cell(x, prev["deter"])
+        mean, std = _gaussian(self.img_out(deter))
+        stoch = mean + std * torch.randn_like(std) if sample else mean
+        return {"mean": mean, "std": std, "stoch": stoch, "deter": deter}
+
+    def obs_step(self, prev: State, action: torch.Tensor, embed: torch.Tensor,
+                 sample: bool = True) -> tuple[State, State]:
+        """(posterior, prior) of the next state given the observation embedding (N, E)."""
+        prior = self.img_step(prev, action, sample)
+        mean, std = _gaussian(self.obs_out(torch.cat([prior["deter"], embed], -1)))
+        stoch = mean + std * torch.randn_like(std) if sample else mean
+        return {"mean": mean, "std": std, "stoch": stoch, "deter": prior["deter"]}, prior
+
+    def observe(self, embed: torch.Tensor, action: torch.Tensor, is_first: torch.Tensor,
+                state: State | None = None) -> tuple[State, State]:
+        """Filter a (B, T) sequence; returns stacked posterior and prior states (B, T, ...).
+
+        ``action[:, t]`` led to observation t; at ``is_first`` the state and
+        action are reset to zero, so windows may start anywhere.
+        """
+        b, t = embed.shape[:2]
+        state = state or self.initial(b, embed.device)
+        posts, priors = [], []
+        for i in range(t):
+            keep = (1.0 - is_first[:, i].float()).unsqueeze(-1)  # (B, 1)
+            state = {k: v * keep for k, v in state.items()}
+            post, prior = self.obs_step(state, action[:, i] * keep, embed[:, i])
+            posts.append(post)
+            priors.append(prior)
+            state = post
+        stack = lambda xs: {k: torch.stack([x[k] for x in xs], 1) for k in xs[0]}  # noqa: E731
+        return stack(posts), stack(priors)
+
+    @staticmethod
+    def kl(post: State, prior: State, balance: float = 0.8, free: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
+        """KL balancing: balance * KL(sg(post) || prior) + (1 - balance) * KL(post || sg(prior)), free nats each.
+
+        Returns (loss, mean KL value).
+        """
+
+        def kl(mq, sq, mp, sp):  # KL(N(mq, sq) || N(mp, sp)), summed over the stochastic dims
+            return (torch.log(sp / sq) + (sq.pow(2) + (mq - mp).pow(2)) / (2 * sp.pow(2)) - 0.5).sum(-1)
+
+        pm, ps = post["mean"], post["std"]
+        qm, qs = prior["mean"], prior["std"]
+        value = kl(pm, ps, qm, qs)
+        lhs = kl(pm.detach(), ps.detach(), qm, qs).mean()
+        rhs = kl(pm, ps, qm.detach(), qs.detach()).mean()
+        loss = balance * torch.clamp(lhs, min=free) + (1 - balance) * torch.clamp(rhs, min=free)
+        return loss, value.mean()

@@ -1,0 +1,74 @@
+"""The world model: encoder, RSSM, decoder and the embedding-prediction head, trained together.
+
+``pixels`` mode encodes the 64x64 image with the conv encoder (LEXA);
+``state`` mode encodes ``[proprio, objects]`` (8 + 3 x 7 = 29 numbers) with an
+MLP. The decoder reconstructs the encoder's input (Normal, unit std); the
+embed head predicts the encoder embedding from stop-gradient features, so
+the achiever can compare imagined states with goal embeddings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+from torch import nn
+
+from .nets import ConvDecoder, ConvEncoder, mlp
+from .rssm import RSSM, State
+
+
+def state_vector(obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
+    """``state`` observations (..., 8) and (..., 3, 7) -> (..., 29)."""
+    objects = obs["objects"]
+    return torch.cat([obs["proprio"], objects.reshape(*objects.shape[:-2], -1)], -1)
+
+
+class WorldModel(nn.Module):
+    def __init__(self, obs_mode: str, obs_dim: int, action_dim: int, cfg: Mapping[str, Any]) -> None:
+        super().__init__()
+        self.obs_mode = obs_mode
+        if obs_mode == "pixels":
+            self.encoder: nn.Module = ConvEncoder(cfg["cnn_depth"])
+            embed = self.encoder.out_dim
+        else:
+            embed = cfg["embed"]
+            self.encoder = mlp(obs_dim, embed, cfg["units"], cfg["layers"])
+        self.embed_dim = embed
+        self.rssm = RSSM(action_dim, embed, cfg["stoch"], cfg["deter"], cfg["hidden"])
+        feat = self.rssm.feat_dim
+        if obs_mode == "pixels":
+            self.decoder: nn.Module = ConvDecoder(feat, cfg["cnn_depth"])
+        else:
+            self.decoder = mlp(feat, obs_dim, cfg["units"], cfg["layers"])
+        self.embed_head = mlp(feat, embed, cfg["embed_units"], cfg["embed_layers"])
+        self.kl_balance, self.kl_free, self.kl_scale = cfg["kl_balance"], cfg["kl_free"], cfg["kl_scale"]
+
+    def target(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """What the decoder reconstructs: image in [-0.5, 0.5] (..., 64, 64, 3) or the state vector."""
+        if self.obs_mode == "pixels":
+            return obs["image"].float() / 255.0 - 0.5
+        return state_vector(obs)
+
+    def embed(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """Observation(s) -> embedding (..., E)."""
+        if self.obs_mode == "pixels":
+            return self.encoder(obs["image"])
+        return self.encoder(state_vector(obs))
+
+    def loss(self, batch: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, State, torch.Tensor, dict[str, Any]]:
+        """World-model loss on a (B, T) batch; returns (loss, posterior, embeddings, metrics)."""
+        embed = self.embed(batch)  # (B, T, E)
+        post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"])
+        feat = self.rssm.feat(post)  # (B, T, F)
+        target = self.target(batch)
+        recon = self.decoder(feat)
+        dims = tuple(range(2, target.dim()))
+        rec_loss = 0.5 * (recon - target).pow(2).sum(dims).mean()  # -log N(x; mu, 1) + const
+        emb_loss = 0.5 * (self.embed_head(feat.detach()) - embed.detach()).pow(2).sum(-1).mean()
+        kl_loss, kl_value = self.rssm.kl(post, prior, self.kl_balance, self.kl_free)
+        loss = rec_loss + self.kl_scale * kl_loss + emb_loss
+        metrics = {"wm/recon": rec_loss.detach(), "wm/kl": kl_value.detach(), "wm/embed": emb_loss.detach(),
+                   "wm/loss": loss.detach(), "wm/prior_std": prior["std"].mean().detach()}
+        return loss, post, embed, metrics
