@@ -37,11 +37,11 @@ def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
-def build_scene(scene: Scene, client: int) -> SceneBodies:
+def build_scene(scene: Scene, client: int, robot_sdf: str = ROBOT_SDF) -> SceneBodies:
     """Create every body of ``scene`` in ``client``; the robot is left at joint angles zero."""
     p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
     table = _table(scene, client)
-    robot = _robot(client)
+    robot = _robot(client, robot_sdf)
     cubes = {c.name: _cube(c, client) for c in scene.cubes}
     boxes = {b.name: _box(b, client) for b in scene.boxes}
     return SceneBodies(table, robot, cubes, boxes)
@@ -58,13 +58,13 @@ def _table(scene: Scene, client: int) -> int:
     return body
 
 
-def _robot(client: int) -> int:
+def _robot(client: int, sdf: str) -> int:
     """The iiwa with its two-finger gripper; its link-0 frame is put at the world origin.
 
     PyBullet places a base by its centre of mass, so the base's inertial
     offset is added to reach the link frame the core's kinematics uses.
     """
-    robot = p.loadSDF(ROBOT_SDF, physicsClientId=client)[0]
+    robot = p.loadSDF(sdf, physicsClientId=client)[0]
     inertial = p.getDynamicsInfo(robot, -1, physicsClientId=client)[3]
     p.resetBasePositionAndOrientation(robot, inertial, (0.0, 0.0, 0.0, 1.0), physicsClientId=client)
     return robot

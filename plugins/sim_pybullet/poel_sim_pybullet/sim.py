@@ -21,22 +21,37 @@ from poel_core.scene import DEFAULT_SCENE, Scene
 from poel_core.state import ObjectPose, SimState
 
 from . import gripper
-from .build import build_scene, yaw_quat
+from .build import ROBOT_SDF, build_scene, yaw_quat
 from .camera import CameraMatrices, camera_matrices
+from .lowpoly import lowpoly_robot_sdf
 
 ARM_FORCE = 300.0  # N m, the iiwa's joint effort in the SDF
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
+VISUALS = ("lowpoly", "full")
+
+
+def _robot_sdf(visual: str) -> str:
+    if visual == "lowpoly":
+        try:
+            return str(lowpoly_robot_sdf())
+        except OSError:  # no writable cache: render the original meshes, only slower
+            pass
+    return ROBOT_SDF
 
 
 class PyBulletSim:
     """The POEL tabletop in PyBullet.
 
     Options: ``solver_iterations`` (PyBullet's default is 50; fewer is faster
-    but lets grasped cubes slip).
+    but lets grasped cubes slip); ``visual`` ``"lowpoly"`` (default: the
+    arm's visual meshes simplified for fast small frames, see
+    :mod:`.lowpoly`) or ``"full"`` (the original meshes, for large renders).
     """
 
-    def __init__(self, scene: Scene = DEFAULT_SCENE, solver_iterations: int = 50) -> None:
+    def __init__(self, scene: Scene = DEFAULT_SCENE, solver_iterations: int = 50, visual: str = "lowpoly") -> None:
+        if visual not in VISUALS:
+            raise ConfigError(f"unknown visual {visual!r}", f"choose one of: {', '.join(VISUALS)}")
         self.scene = scene
         self._client = p.connect(p.DIRECT)
         if self._client < 0:
@@ -46,7 +61,7 @@ class PyBulletSim:
         p.setTimeStep(1.0 / scene.physics_hz, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations), deterministicOverlappingPairs=1,
                                     physicsClientId=c)
-        self.bodies = build_scene(scene, c)
+        self.bodies = build_scene(scene, c, _robot_sdf(visual))
         self._robot = self.bodies.robot
         self._arm = list(range(scene.robot.joint_count))
         self._objects = {**self.bodies.cubes, **self.bodies.boxes}
