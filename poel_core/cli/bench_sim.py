@@ -4,7 +4,10 @@ Three numbers, measured separately on the same backend: a full environment
 step (physics substeps plus one camera render, what a pixel-based agent
 pays), the physics alone (control + substeps), and one render. Their ratio
 shows the environment's own overhead: a full step should cost at most
-1.3x the sum of its parts.
+1.3x the sum of its parts. Each is timed by the wall clock and by this
+process's CPU time: on a shared machine the CPU figures (``*_cpu_ms``,
+``env_steps_per_cpu_s``: steps per second of one busy core) are the ones
+that stay comparable.
 """
 
 from __future__ import annotations
@@ -55,18 +58,18 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
         for a in actions[: min(20, steps)]:  # warm-up: caches, first render
             env.step(a)
         env.reset(seed=seed)
-        t0 = time.perf_counter()
+        clock = _Clock()
         for i, a in enumerate(actions):
             if (i + 1) % env.episode_length == 0:
                 env.reset(seed=seed)
             env.step(a)
-        env_s = (time.perf_counter() - t0) / steps
+        env_s, env_cpu = clock.per(steps)
 
         sim, scene = env.sim, env.scene
         sim.reset(seed=seed)
         free = list(scene.robot.free_joints)
         target = np.array(scene.robot.home, dtype=float)
-        t0 = time.perf_counter()
+        clock = _Clock()
         for i, a in enumerate(actions):
             if (i + 1) % env.episode_length == 0:
                 sim.reset(seed=seed)
@@ -74,12 +77,12 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
             target[free] = np.clip(target[free] + a[:-1] * scene.robot.max_delta, -2.0, 2.0)
             sim.control(target, float((a[-1] + 1) / 2))
             sim.step(scene.substeps)
-        physics_s = (time.perf_counter() - t0) / steps
+        physics_s, physics_cpu = clock.per(steps)
 
-        t0 = time.perf_counter()
+        clock = _Clock()
         for _ in range(steps):
             sim.render()
-        render_s = (time.perf_counter() - t0) / steps
+        render_s, render_cpu = clock.per(steps)
     finally:
         env.close()
     return {
@@ -94,8 +97,25 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
         "physics_substeps_per_s": round(env.scene.substeps / physics_s, 1),
         "render_ms": round(render_s * 1e3, 3),
         "overhead_ratio": round(env_s / (physics_s + render_s), 3),
+        "env_steps_per_cpu_s": round(1.0 / env_cpu, 1),
+        "env_step_cpu_ms": round(env_cpu * 1e3, 3),
+        "physics_step_cpu_ms": round(physics_cpu * 1e3, 3),
+        "render_cpu_ms": round(render_cpu * 1e3, 3),
+        "overhead_ratio_cpu": round(env_cpu / (physics_cpu + render_cpu), 3),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "machine": machine(),
     }
+
+
+class _Clock:
+    """Wall clock and process CPU time since construction."""
+
+    def __init__(self) -> None:
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+
+    def per(self, n: int) -> tuple[float, float]:
+        """(wall seconds, CPU seconds) per item over ``n`` items."""
+        return (time.perf_counter() - self.wall) / n, (time.process_time() - self.cpu) / n
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -115,7 +135,11 @@ def _run(args: argparse.Namespace) -> int:
         [f"render {result['image'][1]}x{result['image'][0]}", f"{result['render_ms']:.2f} ms", "-"],
         ["env / (physics + render)", f"{result['overhead_ratio']:.2f}x", "-"],
     ]
-    print(output.table(["measure", "time", "rate"], rows))
+    cpu = [f"{result['env_step_cpu_ms']:.2f} ms", f"{result['physics_step_cpu_ms']:.2f} ms",
+           f"{result['render_cpu_ms']:.2f} ms", f"{result['overhead_ratio_cpu']:.2f}x"]
+    rows = [[*r[:2], c, r[2]] for r, c in zip(rows, cpu, strict=True)]
+    print(output.table(["measure", "wall", "cpu", "rate"], rows))
+    print(f"{result['env_steps_per_cpu_s']:.0f} env steps per CPU second (one core)")
     m = result["machine"]
     print(f"on {m['cpu']} ({m['cores']} cores), python {m['python']}")
     return 0
