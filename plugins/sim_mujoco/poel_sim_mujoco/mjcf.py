@@ -65,6 +65,9 @@ GROUND_Z = -0.7
 TABLE_FRICTION = 0.5
 CUBE_FRICTION = 0.5
 MAX_RENDER_SIZE = 1024
+#: No multisampling: a 64x64 RGB frame costs about 1.4 ms of CPU instead of 5 ms with
+#: MuJoCo's default 4 samples, and edges are sampled like PyBullet's renderer samples them.
+OFFSCREEN_SAMPLES = 0
 
 
 def quat_wxyz_from_rpy(r: float, p: float, y: float) -> tuple[float, float, float, float]:
@@ -224,7 +227,7 @@ def build_mjcf(scene: Scene, ee_offset: float | None = None, ee_lateral: float |
 <visual>
   <global offwidth="{MAX_RENDER_SIZE}" offheight="{MAX_RENDER_SIZE}"/>
   <map znear="{cam.near}" zfar="{cam.far}"/>
-  <quality shadowsize="0"/>
+  <quality shadowsize="0" offsamples="{OFFSCREEN_SAMPLES}"/>
   <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4" specular="0 0 0"/>
 </visual>
 <default>
