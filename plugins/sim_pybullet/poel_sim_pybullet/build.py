@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import pybullet as p
 import pybullet_data
 
 from poel_core.scene import BoxSpec, CubeSpec, Scene
+
+from ._pybullet import p
 
 ROBOT_SDF = "kuka_iiwa/kuka_with_gripper2.sdf"
 TABLE_THICKNESS = 0.05

@@ -12,10 +12,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from poel_core.records import CameraParams
 from poel_core.scene import CameraSpec
+
+from ._pybullet import p
 
 _GL_TO_CV = np.diag([1.0, -1.0, -1.0, 1.0])  # flip y and z: OpenGL eye frame -> OpenCV camera frame
 

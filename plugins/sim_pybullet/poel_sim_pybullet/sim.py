@@ -12,7 +12,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pybullet as p
 
 from poel_core import kinematics
 from poel_core.errors import ConfigError
@@ -21,6 +20,7 @@ from poel_core.scene import DEFAULT_SCENE, Scene
 from poel_core.state import ObjectPose, SimState
 
 from . import gripper
+from ._pybullet import p
 from .build import ROBOT_SDF, build_scene, yaw_quat
 from .camera import CameraMatrices, camera_matrices
 from .lowpoly import lowpoly_robot_sdf
