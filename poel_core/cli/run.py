@@ -29,18 +29,26 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--device", default="cpu", help="cpu or cuda (default: cpu)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the final evaluation as JSON")
+    p.add_argument("--method", choices=None, default=None,
+                   help="lexa | alan | poel: the explorer's reward terms and episode start together")
+    p.add_argument("--purpose", default="", help='the purpose, e.g. "learn to manipulate blue objects"')
+    p.add_argument("--purpose-audio", default="", help="a WAV file with the spoken purpose (speech plugin)")
+    p.add_argument("--speech", default="sphinx", help="speech backend for --purpose-audio (default: sphinx)")
+    p.add_argument("--detector", default="oracle", help="detector backend for the first frame (default: oracle)")
+    p.add_argument("--interpreter", default="rule", help="purpose interpreter backend (default: rule)")
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..run import RunOptions, resolve_config, run
+    from ..launch import LaunchSpec, launch
 
-    cfg = resolve_config(args.agent, args.config, args.set)
-    steps = args.steps if args.steps is not None else int(cfg["run"].get("steps", 1000))
-    logdir = args.logdir or f"runs/{args.agent}-{args.config}-{args.sim}-s{args.seed}"
-    opts = RunOptions(sim=args.sim, agent=args.agent, preset=args.config, steps=steps, seed=args.seed,
-                      logdir=logdir, resume=args.resume, device=args.device, progress=not args.no_progress,
-                      config=cfg)
-    result = run(opts)
+    spec = LaunchSpec(sim=args.sim, agent=args.agent, preset=args.config, method=args.method,
+                      purpose=args.purpose, purpose_audio=args.purpose_audio, speech=args.speech,
+                      detector=args.detector, interpreter=args.interpreter, steps=args.steps, seed=args.seed,
+                      logdir=args.logdir or "", resume=args.resume, overrides=list(args.set), device=args.device,
+                      progress=not args.no_progress)
+    logdir = spec.logdir or spec.default_logdir()
+    spec.logdir = logdir
+    result = launch(spec)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

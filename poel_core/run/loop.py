@@ -43,7 +43,8 @@ class RunOptions:
     ``env.init=near_relevant``); ``detected``: detected object names (for
     ``env.init=near_detected``); ``callbacks``: objects with optional
     ``step_fields(info, plan) -> {field: array}`` (extra replay fields) and
-    ``episode_metrics(summary) -> {name: number}`` (extra logged numbers).
+    ``episode_metrics(summary) -> {name: number}`` (extra logged numbers) and
+    ``on_start(rundir)`` (called once the run directory exists).
     """
 
     sim: str
@@ -145,6 +146,9 @@ def run(opts: RunOptions) -> dict[str, Any]:
     rd = RunDir(opts.logdir)
     meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
     resumed = rd.prepare(meta, opts.resume)
+    for cb in opts.callbacks:  # e.g. save the purpose interpretation beside run.json
+        if hasattr(cb, "on_start"):
+            cb.on_start(rd)
     env = make_env(opts.sim, cfg)
     spec = EnvSpec.from_env(env)
     names = spec.object_names

@@ -1,0 +1,123 @@
+"""One training run from names: method + purpose pipeline + callbacks + the run loop.
+
+``poel run`` and every task of ``poel experiment`` call :func:`launch`, so a
+run started by hand and a run of a grid are the same thing: the purpose is
+interpreted once (detector on the first frame, then the interpreter), the
+relevant and detected objects go into the config (so ``--resume`` refuses a
+run whose purpose would now mean something else), and ``purpose.json`` in
+the run directory records what was detected, selected and why.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import ConfigError
+from .methods import FocusMetrics, InitialPositions, get_method, resolve
+from .scene import DEFAULT_SCENE
+
+
+@dataclass
+class LaunchSpec:
+    """Everything that names a run (JSON-able, so Ray tasks can carry it)."""
+
+    sim: str = "pybullet"
+    agent: str = "lexa"
+    preset: str = "smoke"
+    method: str | None = None
+    purpose: str = ""
+    purpose_audio: str = ""
+    speech: str = "sphinx"
+    detector: str = "oracle"
+    interpreter: str = "rule"
+    steps: int | None = None
+    seed: int = 0
+    logdir: str = ""
+    resume: bool = False
+    overrides: list[str] = field(default_factory=list)
+    device: str = "cpu"
+    progress: bool = True
+
+    def default_logdir(self) -> str:
+        tag = self.method or "custom"
+        return f"runs/{self.agent}-{tag}-{self.preset}-{self.sim}-s{self.seed}"
+
+
+class _SavePurpose:
+    """Writes ``purpose.json`` once the run directory exists."""
+
+    def __init__(self, record: dict[str, Any]) -> None:
+        self.record = record
+
+    def on_start(self, rundir: Any) -> None:
+        rundir.write_json("purpose.json", self.record)
+
+
+def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any) -> dict[str, Any]:
+    """Detections (and, for purpose methods, the interpretation) on the scene's first frame."""
+    from .purpose import run_pipeline, transcribe
+    from .registry import get_registry
+
+    text, source = spec.purpose, "text"
+    if spec.purpose_audio:
+        if spec.purpose:
+            raise ConfigError("both --purpose and --purpose-audio given", "pass only one of them")
+        text, source = transcribe(spec.purpose_audio, spec.speech), "speech"
+        log(f"heard purpose: {text!r}")
+    if needs_purpose and not text:
+        raise ConfigError(f"method {spec.method!r} needs a purpose",
+                          'pass --purpose "learn to manipulate blue objects" (or --purpose-audio FILE)')
+    registry = get_registry()
+    sim = registry.create("simulator", spec.sim)
+    try:
+        sim.reset(seed=spec.seed)
+        if text:
+            result = run_pipeline(text, sim, spec.detector, spec.interpreter, source, registry)
+            detections, interpretation = result.detections, result.interpretation.to_dict()
+        else:
+            frame = sim.render(depth=True, segmentation=True)
+            detections = registry.create("detector", spec.detector).detect(frame, simulator=sim)
+            interpretation = None
+    finally:
+        sim.close()
+    record = {"purpose": text, "source": source, "detector": spec.detector, "interpreter": spec.interpreter,
+              "detections": [d.to_dict() for d in detections], "interpretation": interpretation}
+    log("detected: " + (", ".join(f"{d.label} ({d.score:.2f})" for d in detections) or "nothing"))
+    if interpretation is not None:
+        log(f"relevant: {', '.join(interpretation['relevant'])} ({interpretation['rationale']})")
+    return record
+
+
+def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
+    """Resolve, interpret the purpose, and run (or resume) one training run; returns the final evaluation."""
+    from .run import RunOptions, run
+
+    cfg = resolve(spec.agent, spec.preset, spec.method, spec.overrides, spec.purpose)
+    cubes = tuple(c.name for c in DEFAULT_SCENE.cubes)
+    relevant: list[str] = []
+    detected: list[str] = []
+    callbacks: list[Any] = [InitialPositions(cubes), FocusMetrics(cubes)]
+    init = cfg["env"]["init"]
+    needs_purpose = spec.method is not None and get_method(spec.method).purpose
+    if needs_purpose or init != "home" or spec.purpose or spec.purpose_audio:
+        record = _pipeline(spec, needs_purpose or init == "near_relevant", log)
+        detected = [d["label"] for d in record["detections"]]
+        if record["interpretation"] is not None:
+            relevant = list(record["interpretation"]["relevant"])
+        callbacks.append(_SavePurpose(record))
+        cfg = copy.deepcopy(cfg)
+        cfg.setdefault("method", {"name": spec.method or "custom"})
+        cfg["method"].update({"purpose": record["purpose"], "detector": spec.detector,
+                              "interpreter": spec.interpreter, "relevant": relevant, "detected": detected})
+        movable = [n for n in relevant if n in cubes]
+        if init == "near_relevant" and not movable:
+            raise ConfigError(f"the purpose selects {', '.join(relevant)}, none of which is a movable object to "
+                              "start episodes near", "name a cube in the purpose, or set env.init=home")
+    steps = spec.steps if spec.steps is not None else int(cfg["run"]["steps"])
+    opts = RunOptions(sim=spec.sim, agent=spec.agent, preset=spec.preset, steps=steps, seed=spec.seed,
+                      logdir=spec.logdir or spec.default_logdir(), resume=spec.resume, device=spec.device,
+                      progress=spec.progress, config=cfg, callbacks=callbacks,
+                      relevant=[n for n in relevant if n in cubes], detected=[n for n in detected if n in cubes])
+    return run(opts)
