@@ -1,0 +1,95 @@
+"""Training YOLOv9 from scratch on a generated dataset, on the CPU, offline.
+
+The model is built from ``yolov9t.yaml`` (no pretrained weights exist here);
+augmentation keeps hue shifts tiny because colour is what tells the cubes
+apart, and keeps scale changes small because the cubes are already small.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+from poel_core.errors import ConfigError
+
+from .offline import yolo_class
+
+#: Ultralytics training arguments that are ours, not its defaults.
+TRAIN_ARGS: dict[str, Any] = {
+    "device": "cpu",
+    "amp": False,
+    "plots": False,
+    "workers": 0,
+    "cache": "ram",
+    "hsv_h": 0.004,
+    "hsv_s": 0.3,
+    "hsv_v": 0.3,
+    "degrees": 0.0,
+    "translate": 0.08,
+    "scale": 0.25,
+    "fliplr": 0.5,
+    "mosaic": 1.0,
+    "optimizer": "AdamW",
+    "lr0": 0.002,
+    "warmup_epochs": 1.0,
+}
+
+
+def train(
+    data: str | Path,
+    epochs: int = 40,
+    imgsz: int = 160,
+    batch: int = 16,
+    out: str | Path = "runs/detector",
+    name: str = "train",
+    model: str = "yolov9t.yaml",
+    seed: int = 0,
+    ship_to: str | Path | None = None,
+    verbose: bool = True,
+    hours: float | None = None,
+    **overrides: Any,
+) -> Path:
+    """Train and return the path of the best checkpoint; copy it to ``ship_to`` if given.
+
+    ``hours`` gives a wall-clock budget instead: ultralytics then re-plans the
+    number of epochs (and the learning-rate schedule) after the first one so
+    that training ends on time, which is how a shared CPU is best used.
+    """
+    data_yaml = Path(data) / "data.yaml"
+    if not data_yaml.exists():
+        raise ConfigError(
+            f"no dataset at {data} (missing data.yaml)",
+            "make one with 'poel detector dataset --sim pybullet -n 2000 -o DIR', or pass --sim to train",
+        )
+    if epochs < 1:
+        raise ConfigError(f"--epochs must be at least 1, got {epochs}", "pass --epochs 1 or more")
+    if imgsz % 32:
+        raise ConfigError(f"--imgsz must be a multiple of 32 (the network's stride), got {imgsz}", "try 128 or 160")
+    YOLO = yolo_class(verbose)
+    net = YOLO(model)
+    args = TRAIN_ARGS | {"close_mosaic": max(1, min(epochs // 5, 3))} | overrides
+    if hours is not None:
+        if hours <= 0:
+            raise ConfigError(f"--hours must be positive, got {hours}", "pass e.g. --hours 0.5")
+        args["time"] = hours
+    net.train(
+        data=str(data_yaml.resolve()),
+        epochs=epochs,
+        imgsz=imgsz,
+        batch=batch,
+        project=str(Path(out).resolve()),
+        name=name,
+        exist_ok=True,
+        seed=seed,
+        verbose=verbose,
+        **args,
+    )
+    best = Path(net.trainer.best)
+    if not best.exists():
+        best = Path(net.trainer.last)
+    if ship_to is not None:
+        ship_to = Path(ship_to)
+        ship_to.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(best, ship_to)
+    return best
