@@ -28,6 +28,7 @@ print(json.dumps(out))
 
 def _run(code: str, **env: str) -> dict:
     base = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    base["POEL_PLUGINS"] = "mujoco"  # the child loads only this plugin
     done = subprocess.run([sys.executable, "-c", code], env={**base, **env}, capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
