@@ -27,7 +27,13 @@ def commands() -> list[Command]:
         Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
         *goals.commands(),
         *bench_sim.commands(),
-    ] + _run_commands()
+    ] + _run_commands() + _experiment_commands()
+
+
+def _experiment_commands() -> list[Command]:
+    from .experiment import commands as experiment_commands
+
+    return experiment_commands()
 
 
 def _run_commands() -> list[Command]:

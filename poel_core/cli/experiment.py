@@ -1,0 +1,105 @@
+"""``poel experiment`` (a grid of runs on Ray) and ``poel plot`` (figures and tables from run directories)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..registry import Command
+from . import output
+
+
+def commands() -> list[Command]:
+    return [
+        Command("experiment", "run the paper's comparison grid as Ray tasks, then tables and plots",
+                _exp_args, _experiment, "core"),
+        Command("plot", "Figure-2 style success curves, a focus plot and a results table from run directories",
+                _plot_args, _plot, "core"),
+    ]
+
+
+def _exp_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--grid", default="paper", help="grid name (default: paper)")
+    p.add_argument("--root", default=None, help="directory for the runs (default: runs/<grid>-<config>)")
+    p.add_argument("--sim", default="pybullet")
+    p.add_argument("--agent", default="lexa")
+    p.add_argument("--config", default="cpu", help="agent preset (default: cpu)")
+    p.add_argument("--steps", type=int, default=None, help="env steps per run (default: the preset's)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3)")
+    p.add_argument("--lexa-seeds", type=int, default=9, help="seeds for LEXA (default: 9)")
+    p.add_argument("--only", default="", help="comma-separated entries: poel-blue, poel-green, alan, lexa")
+    p.add_argument("--detector", default="oracle")
+    p.add_argument("--interpreter", default="rule")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
+    p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
+    p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
+    p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from ..experiment import GRIDS
+    from ..experiment.grid import is_complete
+    from ..experiment.plots import figure2, focus_plot
+    from ..experiment.ray_runner import run_grid
+    from ..experiment.results import collect, results_table, table_markdown, write_tables
+
+    if args.grid not in GRIDS:
+        raise ConfigError(f"unknown grid {args.grid!r}", f"choose one of: {', '.join(GRIDS)}")
+    if args.seeds < 1 or args.lexa_seeds < 0:
+        raise ConfigError("--seeds must be >= 1 and --lexa-seeds >= 0", "e.g. --seeds 3 --lexa-seeds 9")
+    root = args.root or f"runs/{args.grid}-{args.config}"
+    only = [o.strip() for o in args.only.split(",") if o.strip()]
+    runs = GRIDS[args.grid](root, sim=args.sim, preset=args.config, steps=args.steps, seeds=args.seeds,
+                            lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
+                            interpreter=args.interpreter, agent=args.agent)
+    if args.dry_run:
+        print(output.table(["label", "seed", "run directory", "status"],
+                           [[r.label, r.spec.seed, r.spec.logdir, "complete" if is_complete(r) else "to run"]
+                            for r in runs]))
+        return 0
+    Path(root).mkdir(parents=True, exist_ok=True)
+    (Path(root) / "grid.json").write_text(json.dumps([r.to_dict() for r in runs], indent=2))
+    status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
+                      progress=not args.json)
+    done = [s["logdir"] for s in status if s["status"] != "failed"]
+    groups = collect(done)
+    rows = results_table(groups)
+    files = write_tables(rows, Path(root) / "results")
+    figs = [figure2(groups, Path(root) / "figure2.png"), focus_plot(groups, Path(root) / "focus.png")]
+    failed = [s for s in status if s["status"] == "failed"]
+    if args.json:
+        print(json.dumps({"runs": status, "table": rows, "files": [str(f) for f in files + figs]}, indent=2,
+                         default=list))
+    else:
+        print(table_markdown(rows))
+        print("\nwrote: " + ", ".join(str(f) for f in files + figs))
+        for s in failed:
+            print(f"FAILED {s['logdir']}: {s['error']}")
+    return 1 if failed else 0
+
+
+def _plot_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="run directories (seeds of one method are grouped by label)")
+    p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
+    p.add_argument("--focus", default=None, help="also write the focus plot here")
+    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables")
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from ..experiment.plots import figure2, focus_plot
+    from ..experiment.results import collect, results_table, table_markdown, write_tables
+
+    groups = collect(args.runs)
+    out = [figure2(groups, args.output)]
+    if args.focus:
+        out.append(focus_plot(groups, args.focus))
+    rows = results_table(groups)
+    if args.table:
+        out += write_tables(rows, args.table)
+    print(table_markdown(rows))
+    print("\nwrote: " + ", ".join(str(f) for f in out))
+    return 0

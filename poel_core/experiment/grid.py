@@ -1,0 +1,72 @@
+"""The paper's comparison as a list of runs, each run resumable and skipped when complete.
+
+Grid ``paper``: POEL with "learn to manipulate blue objects", POEL with
+"... green objects", ALAN* and LEXA, ``seeds`` seeds each and
+``lexa_seeds`` for LEXA (the paper's 3 and 9). Every entry is a
+:class:`poel_core.launch.LaunchSpec`, so a grid run and a hand-started
+``poel run`` with the same names write the same run directory.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..launch import LaunchSpec
+
+
+@dataclass(frozen=True)
+class GridRun:
+    """One run of a grid: ``label`` groups seeds into one line of the plots."""
+
+    label: str
+    spec: LaunchSpec
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "spec": asdict(self.spec)}
+
+
+ENTRIES: dict[str, dict[str, Any]] = {
+    "poel-blue": {"method": "poel", "purpose": "learn to manipulate blue objects"},
+    "poel-green": {"method": "poel", "purpose": "learn to manipulate green objects"},
+    "alan": {"method": "alan", "purpose": ""},
+    "lexa": {"method": "lexa", "purpose": ""},
+}
+
+
+def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int | None = None,
+               seeds: int = 3, lexa_seeds: int = 9, only: Sequence[str] = (), overrides: Sequence[str] = (),
+               detector: str = "oracle", interpreter: str = "rule", agent: str = "lexa") -> list[GridRun]:
+    """The runs of the paper's comparison under ``root``."""
+    unknown = [o for o in only if o not in ENTRIES]
+    if unknown:
+        raise ConfigError(f"unknown grid entries {unknown}", f"choose from: {', '.join(ENTRIES)}")
+    runs = []
+    for label, entry in ENTRIES.items():
+        if only and label not in only:
+            continue
+        for seed in range(lexa_seeds if label == "lexa" else seeds):
+            spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
+                              purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
+                              seed=seed, logdir=str(Path(root) / f"{label}-s{seed}"), overrides=list(overrides),
+                              progress=False)
+            runs.append(GridRun(label, spec))
+    return runs
+
+
+GRIDS: dict[str, Callable[..., list[GridRun]]] = {"paper": paper_grid}
+
+
+def is_complete(run: GridRun) -> bool:
+    """A run is complete when its directory holds an evaluation at its final step."""
+    path = Path(run.spec.logdir)
+    if not (path / "run.json").exists():
+        return False
+    steps = run.spec.steps
+    if steps is None:
+        steps = int(json.loads((path / "run.json").read_text())["config"]["run"]["steps"])
+    return (path / "eval" / f"step_{steps:010d}.json").exists()

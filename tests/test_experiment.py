@@ -1,0 +1,68 @@
+"""A two-run grid on local Ray with the smoke preset: runs, skips when complete, tables and plots."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from poel_core.cli import main
+from poel_core.experiment import paper_grid
+from poel_core.experiment.results import mean_se
+
+
+def test_paper_grid_shape():
+    runs = paper_grid("/tmp/x")
+    labels = [r.label for r in runs]
+    assert labels.count("poel-blue") == 3 and labels.count("poel-green") == 3
+    assert labels.count("alan") == 3 and labels.count("lexa") == 9
+    blue = next(r for r in runs if r.label == "poel-blue")
+    assert blue.spec.method == "poel" and "blue" in blue.spec.purpose
+    assert len({r.spec.logdir for r in runs}) == len(runs)
+
+
+def test_unknown_entry():
+    from poel_core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="unknown grid entries"):
+        paper_grid("/tmp/x", only=["poel-red"])
+
+
+def test_mean_se():
+    assert mean_se([1.0, 0.0]) == (0.5, 0.5)
+    assert mean_se([0.25]) == (0.25, 0.0)
+
+
+def test_two_run_grid_on_local_ray(tmp_path, capsys):
+    root = tmp_path / "grid"
+    args = ["experiment", "--grid", "paper", "--only", "poel-blue,lexa", "--seeds", "1", "--lexa-seeds", "1",
+            "--config", "smoke", "--steps", "40", "--root", str(root), "--parallel", "2", "--threads", "1",
+            "--json"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [r["status"] for r in out["runs"]] == ["done", "done"]
+    for name in ("results.md", "results.csv", "results.json", "figure2.png", "focus.png"):
+        assert (root / name).stat().st_size > 0, name
+    table = json.loads((root / "results.json").read_text())
+    assert {row["method"] for row in table} == {"poel [blue_cube]", "lexa"}
+    assert all(row["steps"] == 40 for row in table)
+    purpose = json.loads((root / "poel-blue-s0" / "purpose.json").read_text())
+    assert purpose["interpretation"]["relevant"] == ["blue_cube"]
+
+    assert main(args) == 0  # a second call skips the complete runs
+    again = json.loads(capsys.readouterr().out)
+    assert [r["status"] for r in again["runs"]] == ["complete (skipped)"] * 2
+
+    fig = tmp_path / "fig.png"
+    assert main(["plot", str(root / "poel-blue-s0"), str(root / "lexa-s0"), "-o", str(fig), "--focus",
+                 str(tmp_path / "focus.png"), "--table", str(tmp_path / "t")]) == 0
+    assert fig.stat().st_size > 0 and (tmp_path / "t.md").exists()
+
+
+def test_plot_rejects_non_run_dir(tmp_path):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "poel_core", "plot", str(tmp_path), "-o", str(tmp_path / "f.png")],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "is not a run directory" in res.stderr
