@@ -19,6 +19,7 @@ CENTROID_TOLERANCE = 2.0  # px at 64x64
 PARKED_JOINT0 = 2.9  # rad: the arm turned to face away from the camera
 HIDDEN_FRACTION = 0.1  # an object with 10% fewer pixels than with the arm parked is hidden by the arm
 NAMES = [o.name for o in DEFAULT_SCENE.objects]
+pytestmark = pytest.mark.needs("depth", "segmentation")
 LAYOUTS = [None, *goal_suite()]  # None: the reset scene
 
 

@@ -8,6 +8,7 @@ import pytest
 from poel_core import kinematics, success
 from poel_core.goals import goal_suite
 from poel_core.scene import DEFAULT_SCENE
+from poel_core.simulator import Simulator
 from poel_core.state import SimState
 
 EE_TOLERANCE = 0.01  # m
@@ -30,6 +31,11 @@ def end_effector(sim, joints: np.ndarray) -> np.ndarray:
     state.joints = np.array(joints, dtype=float)
     sim.set_state(state)
     return sim.get_state().ee_position
+
+
+def test_simulator_follows_the_protocol(sim):
+    assert isinstance(sim, Simulator)
+    assert sim.scene == DEFAULT_SCENE
 
 
 # ------------------------------------------------------------------ kinematics
