@@ -191,3 +191,18 @@ def test_fallen_cube_is_put_back(env):
     env.step(np.zeros(5, dtype=np.float32))
     pos = env.sim.get_state().position("red_cube")
     assert np.linalg.norm(pos - np.array(DEFAULT_SCENE.cube("red_cube").position)) < 0.01
+
+
+def test_reset_forgets_a_contact_rich_episode():
+    """After grasping and placing a cube, reset gives exactly what a fresh environment gives."""
+    from poel_core.goals import get_goal
+    from poel_core.scripted import attempt
+
+    used, fresh = TabletopEnv("pybullet", obs_mode="state"), TabletopEnv("pybullet", obs_mode="state")
+    try:
+        assert attempt(used, get_goal("place_blue_right_box_over")).success
+        a, b = _rollout(used, 11, steps=60), _rollout(fresh, 11, steps=60)
+        for x, y in zip(a, b, strict=True):
+            assert np.array_equal(x["proprio"], y["proprio"]) and np.array_equal(x["objects"], y["objects"])
+    finally:
+        used.close(), fresh.close()
