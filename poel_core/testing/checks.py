@@ -154,28 +154,88 @@ def check_detector(detector: Any, sim: Any, capabilities: Collection[str] = ()) 
 
 
 # ------------------------------------------------------------------ reward
-def reward_batch(n: int = 8, seed: int = 0) -> dict[str, np.ndarray]:
-    """A ground-truth batch of ``n`` states: ee (n, 3), objects (n, 3, 3), features (n, 16), action (n, 5)."""
+#: The sizes the kit builds a reward term for: ``create("reward", name, **REWARD_DIMS)``.
+REWARD_DIMS = {"feature_dim": 16, "stoch_dim": 8, "action_dim": 5}
+
+
+def reward_context() -> RewardContext:
+    names = tuple(c.name for c in DEFAULT_SCENE.cubes)
+    return RewardContext(relevant=("blue_cube",), object_names=names,
+                         initial_heights={c.name: c.position[2] for c in DEFAULT_SCENE.cubes})
+
+
+def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.ndarray]:
+    """A batch with leading shape ``lead``: world-model fields and the replay's ground truth.
+
+    features (..., 16), stoch (..., 8), action (..., 5), ee_position (..., 3),
+    object_positions (..., 3, 3), initial_heights (..., 3), is_first (...).
+    """
     rng = np.random.default_rng(seed)
-    objects = np.tile(np.array([c.position for c in DEFAULT_SCENE.cubes]), (n, 1, 1))
+    cubes = np.array([c.position for c in DEFAULT_SCENE.cubes])  # (3, 3)
+    objects = np.broadcast_to(cubes, (*lead, 3, 3)) + rng.normal(0, 0.01, (*lead, 3, 3))
+    first = np.zeros(lead, dtype=bool)
+    if len(lead) == 2:
+        first[:, 0] = True
     return {
-        "ee_position": rng.uniform([0.3, -0.3, 0.0], [0.7, 0.3, 0.4], size=(n, 3)),
-        "objects": objects + rng.normal(0, 0.01, objects.shape),
-        "object_names": np.array([c.name for c in DEFAULT_SCENE.cubes]),
-        "features": rng.normal(size=(n, 16)).astype(np.float32),
-        "action": rng.uniform(-1, 1, size=(n, 5)).astype(np.float32),
+        "features": rng.normal(size=(*lead, REWARD_DIMS["feature_dim"])).astype(np.float32),
+        "stoch": rng.normal(size=(*lead, REWARD_DIMS["stoch_dim"])).astype(np.float32),
+        "action": rng.uniform(-1, 1, size=(*lead, REWARD_DIMS["action_dim"])).astype(np.float32),
+        "ee_position": rng.uniform([0.3, -0.3, 0.0], [0.7, 0.3, 0.4], size=(*lead, 3)).astype(np.float32),
+        "object_positions": objects.astype(np.float32),
+        "initial_heights": np.broadcast_to(cubes[:, 2], (*lead, 3)).astype(np.float32).copy(),
+        "is_first": first,
     }
 
 
+def _as_numpy(r: Any) -> np.ndarray:
+    if hasattr(r, "detach"):
+        r = r.detach().cpu().numpy()
+    return np.asarray(r)
+
+
 def check_reward(term: Any, capabilities: Collection[str] = ()) -> None:
-    """A term returns one finite reward per transition, for (B,) and (T, B) batches."""
-    ctx = RewardContext(relevant=("blue_cube",), initial_heights={c.name: c.position[2] for c in DEFAULT_SCENE.cubes})
-    batch = reward_batch()
-    r = np.asarray(term(batch, ctx))
+    """Form of a reward term: one finite reward per transition, for (B,) and (T, B) numpy batches."""
+    assert isinstance(getattr(term, "name", None), str), "a reward term needs a 'name' string"
+    assert isinstance(getattr(term, "needs", None), frozenset), "a reward term needs 'needs' (a frozenset)"
+    assert isinstance(getattr(term, "learned", None), bool), "a reward term needs 'learned' (a bool)"
+    ctx = reward_context()
+    r = _as_numpy(term(reward_batch((8,)), ctx))
     assert r.shape == (8,), f"reward for a (8,) batch must have shape (8,), got {r.shape}"
     assert np.all(np.isfinite(r)), "reward has NaN or inf"
     if "binary" in capabilities:
         assert set(np.unique(r)) <= {0.0, 1.0}, f"a binary term returned {np.unique(r)}"
-    tb = {k: (np.stack([v, v]) if k != "object_names" else v) for k, v in batch.items()}
-    r2 = np.asarray(term(tb, ctx))
+    r2 = _as_numpy(term(reward_batch((2, 8)), ctx))
     assert r2.shape == (2, 8), f"reward for a (2, 8) batch must have shape (2, 8), got {r2.shape}"
+
+
+def check_reward_torch(term: Any, capabilities: Collection[str] = ()) -> None:
+    """On torch tensors (imagination: (H, N)) the reward is a tensor; ``differentiable`` terms pass gradients."""
+    import torch
+
+    batch = {k: torch.as_tensor(v) for k, v in reward_batch((3, 4)).items()}
+    batch["features"] = batch["features"].clone().requires_grad_(True)
+    r = term(batch, reward_context())
+    assert isinstance(r, torch.Tensor), f"a torch batch must give a torch reward, got {type(r).__name__}"
+    assert tuple(r.shape) == (3, 4), f"reward for a (3, 4) batch must have shape (3, 4), got {tuple(r.shape)}"
+    if "differentiable" in capabilities:
+        r.sum().backward()
+        grad = batch["features"].grad
+        assert grad is not None and bool(grad.abs().sum() > 0), "no gradient reaches the features"
+
+
+def check_reward_training(term: Any) -> None:
+    """A learned term trains on a (B, T) batch (finite ``<name>/...`` metrics) and restores exactly."""
+    ctx = reward_context()
+    batch = reward_batch((4, 6))
+    probe = reward_batch((8,), seed=1)
+    saved = term.checkpoint()
+    before = _as_numpy(term(probe, ctx)).copy()
+    metrics = term.train_step(batch, ctx)
+    assert metrics and all(k.startswith(term.name + "/") for k in metrics), (
+        f"train_step metrics must be named '{term.name}/...', got {sorted(metrics)}")
+    assert all(np.isfinite(float(v)) for v in metrics.values()), f"non-finite training metrics {metrics}"
+    for _ in range(3):
+        term.train_step(batch, ctx)
+    assert not np.allclose(_as_numpy(term(probe, ctx)), before), "training did not change the reward"
+    term.restore(saved)
+    np.testing.assert_array_equal(_as_numpy(term(probe, ctx)), before, "restore() is not exact")

@@ -57,9 +57,27 @@ class DetectorConformance:
 
 
 class RewardConformance:
-    """Supply a ``reward_term`` fixture; capability ``binary`` checks 0/1 rewards."""
+    """Supply a ``reward_term`` fixture built with ``checks.REWARD_DIMS``.
+
+    Capabilities: ``binary`` (0/1 rewards), ``torch`` (accepts torch batches),
+    ``differentiable`` (gradients reach the features), ``learned`` (trains and
+    checkpoints exactly).
+    """
 
     capabilities: ClassVar[set[str]] = set()
 
     def test_reward_shapes(self, reward_term):
         checks.check_reward(reward_term, self.capabilities)
+
+    def test_learned_flag_matches(self, reward_term):
+        assert reward_term.learned == ("learned" in self.capabilities), "'learned' must match the capabilities"
+
+    def test_torch_batches(self, reward_term):
+        if not {"torch", "differentiable"} & self.capabilities:
+            pytest.skip("backend does not claim the 'torch' capability")
+        checks.check_reward_torch(reward_term, self.capabilities)
+
+    def test_training_and_restore(self, reward_term):
+        if "learned" not in self.capabilities:
+            pytest.skip("backend does not claim the 'learned' capability")
+        checks.check_reward_training(reward_term)

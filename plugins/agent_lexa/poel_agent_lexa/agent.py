@@ -158,6 +158,11 @@ class LexaAgent:
             if getattr(term, "learned", False):
                 out |= term.train_step(real, context)
         start: State = {k: v.reshape(-1, v.shape[-1]) for k, v in post.items()}  # (N = B T, ...)
+        starts = int(self.cfg["imag_starts"])
+        if 0 < starts < self.batch * self.length:  # a random subset of the posterior states
+            pick = torch.as_tensor(self.rng.choice(self.batch * self.length, starts, replace=False), device=self.device)
+            start = {k: v[pick] for k, v in start.items()}
+            embed = embed.reshape(-1, embed.shape[-1])[pick]
         term_modules = tuple(t for t in self.terms.values() if isinstance(t, nn.Module))
 
         def explore_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:

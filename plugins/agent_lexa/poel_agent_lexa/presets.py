@@ -20,6 +20,7 @@ PAPER_AGENT: dict[str, Any] = {
     "threads": 2,
     "precision": "fp32",  # fp32 | bf16 (autocast)
     "achieve_every": 2,  # every 2nd training episode is an achiever episode
+    "imag_starts": 0,  # imagine from this many posterior states of the batch (0: all B x T, as LEXA)
     "model": {"stoch": 50, "deter": 200, "hidden": 200, "cnn_depth": 32, "embed": 1024, "units": 400, "layers": 4,
               "embed_units": 400, "embed_layers": 3, "kl_balance": 0.8, "kl_free": 1.0, "kl_scale": 1.0,
               "lr": 3e-4, "eps": 1e-5, "clip": 100.0},
@@ -31,13 +32,17 @@ PAPER_AGENT: dict[str, Any] = {
 }
 
 
-def _small(units: int, ac_units: int, ens_units: int, heads: int) -> dict[str, Any]:
-    ac = {"actor_units": ac_units, "actor_layers": 2, "value_units": ac_units, "value_layers": 2}
+def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int) -> dict[str, Any]:
+    """A state-mode model for 2 shared CPU cores: 2-layer MLPs of ``units``, fewer heads and starts."""
+    ac = {"actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2, "actor_lr": lr,
+          "value_lr": lr}
     return {
-        "model": {"stoch": 16 if units < 100 else 32, "deter": units, "hidden": units, "embed": units,
-                  "units": units, "layers": 2, "embed_units": units, "embed_layers": 2},
-        "explorer": ac | {"reward_options": {"disagreement": {"heads": heads, "units": ens_units, "layers": 2}}},
-        "achiever": ac | {"distance": {"units": 64, "layers": 2, "pairs": 256}},
+        "threads": threads,  # one thread: a loaded 2-core machine loses more to thread contention than it gains
+        "imag_starts": starts,
+        "model": {"stoch": stoch, "deter": units, "hidden": units, "embed": units, "units": units, "layers": 2,
+                  "embed_units": units, "embed_layers": 2},
+        "explorer": ac | {"reward_options": {"disagreement": {"heads": heads, "units": units, "layers": 2}}},
+        "achiever": ac | {"distance": {"units": 64, "layers": 2, "pairs": 256, "lr": lr}},
     }
 
 
@@ -49,10 +54,6 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    # 2 CPU cores: state observations, one update every 5 steps of a 50-step episode
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(128, 128, 128, 5) | {})),
-    "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 32, 32, 3))),
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(128, 32, 5, threads=1, lr=3e-4, starts=256))),
+    "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0))),
 }
-PRESETS["cpu"]["agent"]["explorer"]["actor_lr"] = PRESETS["cpu"]["agent"]["achiever"]["actor_lr"] = 3e-4
-PRESETS["cpu"]["agent"]["explorer"]["value_lr"] = PRESETS["cpu"]["agent"]["achiever"]["value_lr"] = 3e-4
-PRESETS["cpu"]["agent"]["achiever"]["distance"]["lr"] = 3e-4

@@ -14,4 +14,4 @@ def _make(**options):
 @hookimpl
 def poel_rewards():
     return [RewardBackend("disagreement", _make, "Plan2Explore ensemble disagreement (log std of K heads)",
-                          {"learned", "differentiable"})]
+                          {"learned", "differentiable", "torch"})]
