@@ -45,19 +45,37 @@ def _run_commands() -> list[Command]:
 # ---------------------------------------------------------------- demo
 def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--purpose", default="learn to manipulate blue objects", help="the purpose sentence")
+    p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("--detector", default="oracle", help="detector backend (default: oracle)")
     p.add_argument("--interpreter", default="rule", help="interpreter backend (default: rule)")
+    p.add_argument("--config", default="cpu", help="agent preset (default: cpu)")
+    p.add_argument("--steps", type=int, default=2000, help="env steps of the training run (default: 2000)")
+    p.add_argument("--logdir", default="runs/demo", help="run directory (default: runs/demo; resumed if present)")
 
 
 def _demo(args: argparse.Namespace) -> int:
-    """Purpose pipeline on the default scene: objects -> interpreter -> relevant objects."""
-    from ..scene import DEFAULT_SCENE
+    """POEL end to end: purpose -> detector -> interpreter -> short training run -> evaluation table and plot."""
+    from pathlib import Path
 
-    registry = get_registry()
-    objects = list(DEFAULT_SCENE.objects)
-    print(f"scene objects: {', '.join(o.name for o in objects)}")
-    result = registry.create("interpreter", args.interpreter).interpret(args.purpose, objects)
-    print(f"purpose: {args.purpose!r} -> {', '.join(result.relevant) or 'nothing'} ({result.rationale})")
-    return 0 if result.matched else 1
+    from ..experiment.plots import figure2, focus_plot
+    from ..experiment.results import collect, results_table, table_markdown, write_tables
+    from ..launch import LaunchSpec, launch
+
+    print(f"POEL demo: purpose {args.purpose!r}, {args.sim} + {args.detector} detector + {args.interpreter} "
+          f"interpreter, {args.steps} env steps of the {args.config!r} preset -> {args.logdir}")
+    spec = LaunchSpec(sim=args.sim, agent="lexa", preset=args.config, method="poel", purpose=args.purpose,
+                      detector=args.detector, interpreter=args.interpreter, steps=args.steps, logdir=args.logdir,
+                      resume=(Path(args.logdir) / "run.json").exists(),
+                      overrides=[f"run.eval_every={max(args.steps // 2, 1)}", "run.checkpoint_every=500"])
+    launch(spec)
+    groups = collect([args.logdir])
+    rows = results_table(groups)
+    files = write_tables(rows, Path(args.logdir) / "results")
+    figs = [figure2(groups, Path(args.logdir) / "figure2.png"), focus_plot(groups, Path(args.logdir) / "focus.png")]
+    print()
+    print(table_markdown(rows))
+    print("\nwrote: " + ", ".join(str(f) for f in files + figs))
+    return 0
 
 
 # ---------------------------------------------------------------- plugins
