@@ -168,7 +168,7 @@ def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.nd
     """A batch with leading shape ``lead``: world-model fields and the replay's ground truth.
 
     features (..., 16), stoch (..., 8), action (..., 5), ee_position (..., 3),
-    object_positions (..., 3, 3), initial_heights (..., 3), is_first (...).
+    object_positions (..., 3, 3), initial_heights (..., 3), initial_positions (..., 3, 3), is_first (...).
     """
     rng = np.random.default_rng(seed)
     cubes = np.array([c.position for c in DEFAULT_SCENE.cubes])  # (3, 3)
@@ -183,6 +183,7 @@ def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.nd
         "ee_position": rng.uniform([0.3, -0.3, 0.0], [0.7, 0.3, 0.4], size=(*lead, 3)).astype(np.float32),
         "object_positions": objects.astype(np.float32),
         "initial_heights": np.broadcast_to(cubes[:, 2], (*lead, 3)).astype(np.float32).copy(),
+        "initial_positions": np.broadcast_to(cubes, (*lead, 3, 3)).astype(np.float32).copy(),
         "is_first": first,
     }
 

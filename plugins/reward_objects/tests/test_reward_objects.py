@@ -12,6 +12,7 @@ from poel_core import thresholds as T
 from poel_core.reward import RewardContext
 from poel_core.scene import DEFAULT_SCENE
 from poel_core.testing import RewardConformance
+from poel_core.testing.checks import REWARD_DIMS
 
 NAMES = tuple(c.name for c in DEFAULT_SCENE.cubes)  # red, green, blue
 START = np.array([c.position for c in DEFAULT_SCENE.cubes])  # (3, 3)
@@ -137,22 +138,24 @@ def test_unknown_head_name():
 
 
 class TestProximityConformance(RewardConformance):
-    capabilities = {"binary"}
+    capabilities = {"binary", "learned", "torch"}
 
     @pytest.fixture
     def reward_term(self):
-        return PurposeHead("purpose_proximity", feature_dim=16)
+        return PurposeHead("purpose_proximity", lr=1e-2, **REWARD_DIMS)
 
 
 class TestLiftingConformance(RewardConformance):
-    capabilities = {"binary"}
+    capabilities = {"binary", "learned", "torch"}
 
     @pytest.fixture
     def reward_term(self):
-        return PurposeHead("purpose_lifting", feature_dim=16)
+        return PurposeHead("purpose_lifting", lr=1e-2, **REWARD_DIMS)
 
 
 class TestEnvChangeConformance(RewardConformance):
+    capabilities = {"learned", "torch", "differentiable"}
+
     @pytest.fixture
     def reward_term(self):
-        return EnvChange(feature_dim=16)
+        return EnvChange(**REWARD_DIMS)
