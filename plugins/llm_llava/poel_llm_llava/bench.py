@@ -37,6 +37,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="interpreter option for the configured backend (repeatable)")
     p.add_argument("--sim", help="attach this simulator's rendered scene image (for models that take images)")
+    p.add_argument("--threads", type=int, default=0, help="CPU threads of in-process models (default: llama.cpp's)")
     p.add_argument("--no-smollm2", action="store_true", help="skip the bundled SmolLM2 model")
 
 
@@ -44,16 +45,18 @@ def _targets(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
     """(label, options) of each backend to measure."""
     targets: list[tuple[str, dict[str, Any]]] = []
     if not args.no_smollm2:
-        targets.append(("smollm2 (in process)", {"model": SMOLLM2_ALIAS}))
+        targets.append(("smollm2 (in process)", {"model": SMOLLM2_ALIAS, "n_threads": args.threads}))
     options = parse_options(args.option)
     options.update({k: getattr(args, k) for k in ("model", "mmproj", "server", "api") if getattr(args, k)})
+    if args.threads and not options.get("server"):
+        options.setdefault("n_threads", args.threads)
     try:
         configured = Settings.from_options(**options)
     except ConfigError as exc:
         if "no model to ask" not in exc.message:
             raise
         return targets  # nothing configured beyond the bundled model
-    if configured.backend != "local" or configured.model != SMOLLM2_ALIAS or options.keys() - {"model"}:
+    if configured.backend != "local" or configured.model != SMOLLM2_ALIAS or options.keys() - {"model", "n_threads"}:
         where = configured.server or configured.model
         targets.append((f"{configured.backend}: {where}", options))
     return targets

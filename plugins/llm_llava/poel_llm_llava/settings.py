@@ -63,7 +63,7 @@ class Settings:
     temperature: float = 0.0
     seed: int = 0
     n_ctx: int = 2048  # LLaVA-1.5 spends 576 tokens on the image
-    n_threads: int = 0  # 0: up to 8 of this machine's cores
+    n_threads: int = 0  # 0: llama-cpp-python's default, half the logical cores
     n_gpu_layers: int = 0
     chat_format: str | None = None  # llama.cpp chat format for text GGUFs; None: the model's own template
     retries: int = 1  # extra attempts after an invalid or empty answer
@@ -130,7 +130,7 @@ class Settings:
 
     @property
     def threads(self) -> int:
-        return self.n_threads or max(1, min(8, os.cpu_count() or 1))
+        return self.n_threads or max(1, (os.cpu_count() or 2) // 2)
 
     def model_path(self) -> Path:
         """The in-process GGUF, checked to exist (``smollm2`` resolves to the wheel's file)."""

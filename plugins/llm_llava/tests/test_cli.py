@@ -1,0 +1,66 @@
+"""``poel purpose --interpreter llava`` with its flags, and ``poel bench interpreter``."""
+
+from __future__ import annotations
+
+import json
+
+from poel_core.cli.main import main
+
+OBJECT_NAMES = {"red_cube", "green_cube", "blue_cube", "left_box", "right_box"}
+
+
+def test_purpose_in_process(smollm2, threads, capsys):
+    code = main(["purpose", "learn to manipulate blue objects", "--interpreter", "llava", "--model", str(smollm2),
+                 "--option", f"n_threads={threads}", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == (0 if out["matched"] else 1)
+    assert out["interpreter"] == "llava" and out["model"] == smollm2.name
+    assert set(out["relevant"]) <= OBJECT_NAMES and json.loads(out["raw"])["rationale"] == out["rationale"]
+
+
+def test_purpose_through_ollama_flags(ollama, capsys):
+    code = main(["purpose", "learn to lift the red cube", "--interpreter", "llava", "--server", ollama.url,
+                 "--api", "ollama", "--model", "llava:7b-v1.5-q4_0"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "interpreter: llava (llava:7b-v1.5-q4_0)" in out and "relevant:    red_cube  [matched]" in out
+
+
+def test_purpose_environment_variables(ollama, monkeypatch, capsys):
+    monkeypatch.setenv("POEL_LLAVA_SERVER", ollama.url)
+    monkeypatch.setenv("POEL_LLAVA_API", "ollama")
+    assert main(["purpose", "learn to lift the green cube", "--interpreter", "llava", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["relevant"] == ["green_cube"]
+
+
+def test_errors_are_one_line_exit_2(tmp_path, capsys):
+    missing = tmp_path / "llava-v1.5-7b-Q4_K.gguf"
+    assert main(["purpose", "x", "--interpreter", "llava", "--model", str(missing)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: model file") and "--mmproj" in err[-1]
+    assert main(["purpose", "x", "--interpreter", "llava", "--server", "http://127.0.0.1:9", "--api", "ollama",
+                 "--option", "timeout=3"]) == 2
+    assert "cannot reach the Ollama server" in capsys.readouterr().err
+    assert main(["purpose", "x", "--model", "m.gguf"]) == 2  # the rule interpreter takes no model
+    assert "does not take these options" in capsys.readouterr().err
+
+
+def test_bench_interpreter(ollama, threads, capsys):
+    code = main(["bench", "interpreter", "--json", "--server", ollama.url, "--api", "ollama",
+                 "--threads", str(threads)])
+    rows = json.loads(capsys.readouterr().out)
+    assert code == 0 and [r["kind"] for r in rows] == ["local", "ollama"]
+    for row in rows:
+        assert "error" not in row, row
+        assert row["interpretations"] == 5 and row["well_formed"] == 5
+        assert 0 < row["load_s"] and 0 < row["min_s"] <= row["median_s"] <= row["max_s"]
+        assert row["attempts"] >= 5 and row["retries"] == row["attempts"] - 5
+    assert rows[0]["model"].startswith("SmolLM2") and rows[0]["tokens_per_s"] > 0
+    assert rows[1]["model"] == "llava:7b-v1.5-q4_0" and rows[1]["takes_images"] is True
+
+
+def test_bench_reports_a_broken_backend(capsys):
+    code = main(["bench", "interpreter", "--no-smollm2", "--server", "http://127.0.0.1:9", "--api", "openai",
+                 "--option", "timeout=3"])
+    out = capsys.readouterr().out
+    assert code == 1 and "error: cannot reach the OpenAI-compatible server" in out
