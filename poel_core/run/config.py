@@ -16,6 +16,9 @@ from typing import Any
 from ..config import apply_overrides, flatten
 from ..errors import ConfigError
 
+#: ``run.time_limit``: seconds of wall-clock time (summed over resumes) after which the run ends
+#: at the next episode boundary with a final evaluation and checkpoint; 0 means no limit.
+
 #: Episode starts (``env.init``): the arm's home pose, near a purpose-relevant
 #: object, or near any detected object (the later two need object lists).
 INIT_CHOICES = ("home", "near_relevant", "near_detected")
@@ -25,21 +28,21 @@ _BASE: dict[str, dict[str, Any]] = {
         "env": {"obs_mode": "state", "episode_length": 20, "action_repeat": 1, "init": "home"},
         "run": {"steps": 60, "prefill": 40, "pretrain": 2, "train_every": 10, "eval_every": 0, "eval_episodes": 1,
                 "eval_goals": [], "checkpoint_every": 40, "log_every": 20,
-                "keep_checkpoints": 2},
+                "keep_checkpoints": 2, "time_limit": 0},
         "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
     },
     "cpu": {
         "env": {"obs_mode": "state", "episode_length": 50, "action_repeat": 1, "init": "home"},
-        "run": {"steps": 40_000, "prefill": 1000, "pretrain": 100, "train_every": 5, "eval_every": 5000,
-                "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 2500, "log_every": 250,
-                "keep_checkpoints": 2},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 16, "length": 32},
+        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 5, "eval_every": 4000,
+                "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
+                "keep_checkpoints": 2, "time_limit": 0},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 16, "length": 24},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},
         "run": {"steps": 1_000_000, "prefill": 2500, "pretrain": 100, "train_every": 5, "eval_every": 50_000,
                 "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 10_000, "log_every": 1000,
-                "keep_checkpoints": 2},
+                "keep_checkpoints": 2, "time_limit": 0},
         "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 45, "length": 50},
     },
 }

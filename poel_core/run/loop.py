@@ -207,8 +207,10 @@ def run(opts: RunOptions) -> dict[str, Any]:
         replay.prune(keep)
         return path.name
 
+    limit = float(run_cfg.get("time_limit", 0))
+    stop = False
     try:
-        while counters["step"] < opts.steps:
+        while counters["step"] < opts.steps and not stop:
             step0 = counters["step"]
             prefill = step0 < run_cfg["prefill"]
             plan = EpisodePlan("explore") if prefill else agent.plan_episode(counters["episode"], replay, rng)
@@ -263,11 +265,12 @@ def run(opts: RunOptions) -> dict[str, Any]:
             for cb in opts.callbacks:
                 if hasattr(cb, "episode_metrics"):
                     summary.update(cb.episode_metrics(summary))
-            final = step >= opts.steps
+            wall = wall0 + time.time() - t_start
+            final = stop = step >= opts.steps or (limit > 0 and wall >= limit)
             if step - last_log >= run_cfg["log_every"] or final:
                 now = time.time()
                 row = {k: float(np.mean(v)) for k, v in pending.items()}
-                row |= summary | {"updates": counters["updates"], "episodes": counters["episode"],
+                row |= summary | {"updates": counters["updates"], "episodes": counters["episode"], "perf/wall_s": wall,
                                   "perf/updates_per_s": upd_n / upd_t if upd_t else 0.0,
                                   "perf/env_steps_per_s": (step - last_log) / max(now - t_log, 1e-9)}
                 log.log(step, row)

@@ -54,6 +54,6 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(128, 32, 5, threads=1, lr=3e-4, starts=256))),
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128))),
     "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0))),
 }
