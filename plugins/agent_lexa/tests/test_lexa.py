@@ -1,0 +1,152 @@
+"""LEXA on small fixed batches: losses fall, the distance orders time gaps, checkpoints are exact, runs complete."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+from poel_agent_lexa.achiever import Distance
+from poel_agent_lexa.agent import LexaAgent
+
+from poel_core.agent import EnvSpec
+from poel_core.errors import ConfigError
+from poel_core.reward import RewardContext
+from poel_core.run import checkpoint as ckpt
+from poel_core.run.config import resolve_config
+
+POEL = [sys.executable, "-m", "poel_core"]
+NAMES = ("red_cube", "green_cube", "blue_cube")
+STATE = EnvSpec("state", {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}, 5, 20, NAMES)
+PIXELS = EnvSpec("pixels", {"image": ((64, 64, 3), "uint8"), "proprio": ((8,), "float32")}, 5, 20, NAMES)
+
+
+def state_batch(b: int = 4, t: int = 10, seed: int = 0) -> dict[str, torch.Tensor]:
+    """A smooth, learnable (B, T) batch: joints drift with the actions, cubes stay."""
+    g = torch.Generator().manual_seed(seed)
+    action = torch.rand(b, t, 5, generator=g) * 2 - 1
+    action[:, 0] = 0
+    joints = torch.cumsum(0.1 * action[..., :4], 1)
+    proprio = torch.cat([joints, (action[..., 4:] + 1) / 2, torch.tanh(joints[..., :3])], -1)  # (B, T, 8)
+    objects = torch.tensor([[0.68, 0, 0.025, 0, 0, 0, 1.0], [0.5, 0.15, 0.025, 0, 0, 0, 1], [0.5, -0.15, 0.025,
+                                                                                          0, 0, 0, 1]])
+    first = torch.zeros(b, t, dtype=torch.bool)
+    first[:, 0] = True
+    return {"proprio": proprio, "objects": objects.expand(b, t, 3, 7).clone(), "action": action, "is_first": first,
+            "ee_position": proprio[..., 5:8], "object_positions": objects[:, :3].expand(b, t, 3, 3).clone(),
+            "initial_heights": torch.full((b, t, 3), 0.025)}
+
+
+def smoke_agent(spec: EnvSpec = STATE, seed: int = 0, *overrides: str) -> LexaAgent:
+    return LexaAgent(spec, resolve_config("lexa", "smoke", list(overrides)), seed=seed)
+
+
+def test_each_loss_falls_when_one_batch_is_overfitted():
+    agent = smoke_agent(STATE, 0, "agent.model.lr=1e-3", "agent.explorer.reward_options.disagreement.lr=1e-3",
+                        "agent.achiever.distance.lr=1e-3")
+    batch = state_batch()
+    ctx = RewardContext(object_names=NAMES)
+    first = agent.update_on(batch, ctx)
+    history = [agent.update_on(batch, ctx) for _ in range(60)]
+    last = {k: np.mean([h[k] for h in history[-5:]]) for k in first}
+    # the ensemble's target is a sample of the (moving) posterior, so its loss has a noise floor
+    for key, factor in (("wm/recon", 0.5), ("wm/embed", 0.7), ("disagreement/loss", 0.85), ("distance/loss", 0.7)):
+        assert last[key] < factor * first[key], f"{key}: {first[key]:.4f} -> {last[key]:.4f}"
+    assert all(np.isfinite(v) for h in history for v in h.values())
+
+
+def test_distance_net_orders_pairs_by_time_gap():
+    torch.manual_seed(0)
+    horizon, n = 15, 64
+    t = torch.arange(horizon + 1).float()[:, None, None]  # (H + 1, 1, 1)
+    direction = torch.nn.functional.normalize(torch.randn(1, n, 8), dim=-1)
+    embeds = torch.randn(1, n, 8) + 0.3 * t * direction  # straight lines, one per rollout: (H + 1, N, 8)
+    dist = Distance(8, {"units": 64, "layers": 2, "lr": 3e-3, "pairs": 256, "negatives": 0.1, "clip": 100.0})
+    for _ in range(400):
+        dist.train_step(embeds)
+    test_dir = torch.nn.functional.normalize(torch.randn(1, 8, 8), dim=-1)
+    test = torch.randn(1, 8, 8) + 0.3 * t * test_dir  # unseen rollouts
+    with torch.no_grad():
+        pred = dist(test[0].expand(horizon + 1, 8, 8), test).mean(1).numpy()  # D(e_0, e_j), j = 0..H
+    ranks = np.argsort(np.argsort(pred))
+    spearman = np.corrcoef(ranks, np.arange(horizon + 1))[0, 1]
+    assert spearman > 0.9, (spearman, pred.round(2))
+    assert pred[-1] - pred[0] > 0.4
+
+
+def test_checkpoint_round_trip_is_exact(tmp_path):
+    a = smoke_agent(STATE, 0)
+    batch = state_batch()
+    ctx = RewardContext(object_names=NAMES)
+    for _ in range(2):
+        a.update_on(batch, ctx)
+    path = ckpt.save(tmp_path, 2, {"agent": a.state_dict()})
+    _, loaded = ckpt.load(path)
+    b = smoke_agent(STATE, 99)  # other seed: other weights until loaded
+    b.load_state_dict(loaded["agent"])
+    for (name, pa), pb in zip(a.wm.state_dict().items(), b.wm.state_dict().values(), strict=True):
+        assert torch.equal(pa, pb), name
+    mb = b.update_on(batch, ctx)  # b restored the torch RNG; a restores it too, then both take one update
+    a.load_state_dict(loaded["agent"])
+    ma = a.update_on(batch, ctx)
+    assert ma == mb
+    for pa, pb in zip(a.achiever.parameters(), b.achiever.parameters(), strict=True):
+        assert torch.equal(pa, pb)
+
+
+def test_pixels_update_and_acting():
+    agent = smoke_agent(PIXELS, 0, "agent.model.cnn_depth=4")
+    b, t = 2, 5
+    batch = state_batch(b, t)
+    batch["image"] = torch.randint(0, 255, (b, t, 64, 64, 3), dtype=torch.uint8)
+    out = agent.update_on(batch, RewardContext(object_names=NAMES))
+    assert np.isfinite(out["wm/recon"]) and out["wm/recon"] > 0
+    obs = {"image": np.zeros((64, 64, 3), np.uint8), "proprio": np.zeros(8, np.float32)}
+    action, state = agent.act(obs, None, "eval", goal={"image": np.full((64, 64, 3), 9, np.uint8)})
+    assert action.shape == (5,) and np.all(np.abs(action) <= 1)
+    action2, _ = agent.act(obs, state, "achieve", goal=None)
+    assert action2.shape == (5,)
+
+
+def test_eval_actions_are_the_mode():
+    agent = smoke_agent(STATE, 0)
+    obs = {"proprio": np.zeros(8, np.float32), "objects": np.zeros((3, 7), np.float32)}
+    goal = {"proprio": np.ones(8, np.float32), "objects": np.zeros((3, 7), np.float32)}
+    torch.manual_seed(1)
+    a1, _ = agent.act(obs, None, "eval", goal)
+    torch.manual_seed(1)
+    a2, _ = agent.act(obs, None, "eval", goal)
+    np.testing.assert_array_equal(a1, a2)
+
+
+def test_unknown_config_key_is_an_error_naming_it():
+    with pytest.raises(ConfigError, match="'agent.model.detr'") as err:
+        resolve_config("lexa", "smoke", ["agent.model.detr=64"])
+    assert "agent.model.deter" in err.value.hint
+
+
+def test_presets_are_data_with_the_lexa_numbers():
+    paper = resolve_config("lexa", "paper")
+    m, ex, ach = paper["agent"]["model"], paper["agent"]["explorer"], paper["agent"]["achiever"]
+    assert (m["deter"], m["stoch"], m["hidden"], m["kl_balance"], m["kl_free"]) == (200, 50, 200, 0.8, 1.0)
+    assert ex["reward_options"]["disagreement"]["heads"] == 10 and ex["rewards"] == {"disagreement": 1.0}
+    assert (ach["horizon"], ach["gamma"], ach["lambda"], ach["actor_lr"]) == (15, 0.99, 0.95, 8e-5)
+    assert ach["distance"]["negatives"] == 0.1 and paper["replay"]["batch"] == 45
+    assert paper["env"]["obs_mode"] == "pixels" and resolve_config("lexa", "cpu")["env"]["obs_mode"] == "state"
+
+
+@pytest.mark.parametrize("sim", ["pybullet", "mujoco"])
+def test_smoke_run_completes(sim, tmp_path):
+    rd = tmp_path / sim
+    out = subprocess.run([*POEL, "run", "--sim", sim, "--agent", "lexa", "--config", "smoke", "--logdir", str(rd),
+                          "--json", "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    result = json.loads(out.stdout[out.stdout.index("{"):])
+    assert len(result["goals"]) == 24
+    rows = [json.loads(line) for line in (rd / "metrics.jsonl").read_text().splitlines()]
+    losses = [r["wm/loss"] for r in rows if "wm/loss" in r]
+    assert losses and all(np.isfinite(losses))
+    assert ckpt.load_latest(rd / "checkpoints")[1] == 60
