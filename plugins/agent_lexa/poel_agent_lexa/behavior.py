@@ -20,10 +20,16 @@ from torch import nn
 from .nets import Actor, mlp
 from .rssm import RSSM, State
 
+#: False: let gradients also fill the frozen modules' weight .grad (the naive reference; same result, more work).
+FREEZE = True
+
 
 @contextmanager
 def frozen(*modules: nn.Module) -> Iterator[None]:
     """Gradients flow through these modules but not into their weights."""
+    if not FREEZE:
+        yield
+        return
     params = [p for m in modules for p in m.parameters() if p.requires_grad]
     for p in params:
         p.requires_grad_(False)

@@ -1,14 +1,200 @@
-"""``poel bench agent``: update timings, imagination speed, run speed, memory, replay bytes (filled in later)."""
+"""``poel bench agent``: how fast LEXA updates and imagines, how fast a run goes, what memory it takes.
+
+Numbers: world-model update time, full update time (world model, ensemble,
+explorer, achiever, distance net), imagined steps per second, env steps per
+second of a whole run (env step + acting + the update share of every
+``run.train_every`` steps), peak memory and replay bytes per stored step
+(measured on a real episode, with the projection to one million steps).
+
+``--compare`` also times the naive reference on the same batch: the ensemble
+one head at a time, gradients filling the frozen modules' weights during
+imagination, convs in the default layout. Both paths compute the same
+losses (checked and reported), so the speed-up changes nothing learned.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", default="paper")
+    p.add_argument("--config", default="paper", help="preset (default: paper)")
+    p.add_argument("--sim", default="pybullet", help="simulator for env-step timing (default: pybullet)")
+    p.add_argument("--batch", type=int, default=16, help="batch size B (default: 16)")
+    p.add_argument("--length", type=int, default=50, help="sequence length T (default: 50)")
+    p.add_argument("--repeats", type=int, default=3, help="timed updates per measurement (default: 3)")
+    p.add_argument("--compare", action="store_true", help="also time the naive reference and check equal losses")
+    p.add_argument("--precision", default=None, help="fp32 or bf16 (default: the preset's)")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--json", action="store_true")
 
 
+def _median_time(fn: Callable[[], Any], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def _set_naive(naive: bool, agent: Any) -> None:
+    from . import behavior, nets
+
+    behavior.FREEZE = not naive
+    nets.CHANNELS_LAST = not naive
+    for term in agent.terms.values():
+        net = getattr(term, "net", None)
+        if net is not None and hasattr(net, "naive"):
+            net.naive = naive
+
+
+def _batch(spec: Any, b: int, t: int, device: str) -> dict[str, Any]:
+    import torch
+
+    g = torch.Generator().manual_seed(0)
+    out = {"action": torch.rand(b, t, spec.action_dim, generator=g) * 2 - 1,
+           "is_first": torch.zeros(b, t, dtype=torch.bool), "proprio": torch.randn(b, t, 8, generator=g)}
+    out["is_first"][:, 0] = True
+    if spec.obs_mode == "pixels":
+        out["image"] = torch.randint(0, 256, (b, t, 64, 64, 3), dtype=torch.uint8, generator=g)
+    else:
+        out["objects"] = torch.randn(b, t, len(spec.object_names), 7, generator=g)
+    return {k: v.to(device) for k, v in out.items()}
+
+
+def _env_timing(sim: str, cfg: dict[str, Any], agent: Any, steps: int = 30) -> tuple[float, float, float]:
+    """Seconds per env step and per act call, and replay bytes per stored step, on the real simulator."""
+    import numpy as np
+
+    from poel_core.run.loop import _record, make_env
+    from poel_core.run.replay import Replay
+
+    env = make_env(sim, cfg)
+    try:
+        obs, info = env.reset(seed=0)
+        names = [c.name for c in env.scene.cubes]
+        replay = Replay(None, 10**9)
+        heights = env.initial_heights
+        replay.add(_record(obs, np.zeros(5, np.float32), info, True, True, names, heights))
+        t_env = t_act = 0.0
+        state = None
+        for _ in range(steps):
+            t = time.perf_counter()
+            action, state = agent.act(obs, state, "explore")
+            t_act += time.perf_counter() - t
+            t = time.perf_counter()
+            obs, _, _, _, info = env.step(action)
+            t_env += time.perf_counter() - t
+            replay.add(_record(obs, action, info, False, True, names, heights))
+        replay.end_episode()
+        return t_env / steps, t_act / steps, replay.bytes_per_step()
+    finally:
+        env.close()
+
+
+def measure(args: argparse.Namespace) -> dict[str, Any]:
+    import torch
+
+    from poel_core.agent import EnvSpec
+    from poel_core.reward import RewardContext
+    from poel_core.run.config import resolve_config
+
+    from .agent import LexaAgent
+
+    overrides = list(args.set) + [f"replay.batch={args.batch}", f"replay.length={args.length}"]
+    if args.precision:
+        overrides.append(f"agent.precision={args.precision}")
+    cfg = resolve_config("lexa", args.config, overrides)
+    mode = cfg["env"]["obs_mode"]
+    obs = {"pixels": {"image": ((64, 64, 3), "uint8"), "proprio": ((8,), "float32")},
+           "state": {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}}[mode]
+    spec = EnvSpec(mode, obs, 5, cfg["env"]["episode_length"], ("red_cube", "green_cube", "blue_cube"))
+    agent = LexaAgent(spec, cfg, device=args.device, seed=0)
+    batch = _batch(spec, args.batch, args.length, args.device)
+    ctx = RewardContext(object_names=spec.object_names)
+    state0 = agent.state_dict()
+    sync = torch.cuda.synchronize if args.device.startswith("cuda") else (lambda: None)
+
+    def full() -> dict[str, float]:
+        out = agent.update_on(batch, ctx)
+        sync()
+        return out
+
+    def wm_only() -> None:
+        loss, *_ = agent.wm.loss(batch)
+        agent.wm_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        agent.wm_opt.step()
+        sync()
+
+    def imagine() -> None:
+        with torch.no_grad():
+            _, post, _, _ = agent.wm.loss(batch)
+            start = {k: v.reshape(-1, v.shape[-1]) for k, v in post.items()}
+            t = time.perf_counter()
+            agent.explorer.imagine(agent.wm.rssm, start, None)
+            sync()
+            imagine.seconds = time.perf_counter() - t  # type: ignore[attr-defined]
+            imagine.steps = start["deter"].shape[0] * agent.explorer.horizon  # type: ignore[attr-defined]
+
+    result: dict[str, Any] = {"config": args.config, "obs_mode": mode, "batch": [args.batch, args.length],
+                              "device": args.device, "precision": cfg["agent"]["precision"],
+                              "threads": torch.get_num_threads(),
+                              "parameters": {"world_model": sum(p.numel() for p in agent.wm.parameters()),
+                                             "total": _count(agent)}}
+    _set_naive(False, agent)
+    full()  # warm-up
+    result["wm_update_s"] = _median_time(wm_only, args.repeats)
+    agent.load_state_dict(state0)
+    result["full_update_s"] = _median_time(full, args.repeats)
+    imagine()
+    result["imagined_steps_per_s"] = imagine.steps / imagine.seconds  # type: ignore[attr-defined]
+    if args.compare:
+        agent.load_state_dict(state0)
+        fast = full()
+        _set_naive(True, agent)
+        agent.load_state_dict(state0)
+        naive = full()
+        result["naive_full_update_s"] = _median_time(full, args.repeats)
+        _set_naive(False, agent)
+        result["speedup"] = result["naive_full_update_s"] / result["full_update_s"]
+        diffs = {k: abs(fast[k] - naive[k]) / max(abs(naive[k]), 1e-8) for k in fast if k in naive}
+        result["naive_vs_fast_max_rel_loss_diff"] = max(diffs.values())
+    t_env, t_act, bytes_per_step = _env_timing(args.sim, cfg, agent)
+    every = cfg["run"]["train_every"]
+    result["sim"] = args.sim
+    result["env_step_s"] = t_env
+    result["act_s"] = t_act
+    result["run_env_steps_per_s"] = 1.0 / (t_env + t_act + result["full_update_s"] / every)
+    result["replay_bytes_per_step"] = bytes_per_step
+    result["replay_gb_per_million_steps"] = bytes_per_step * 1e6 / 1e9
+    result["peak_memory_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if args.device.startswith("cuda"):
+        result["peak_gpu_memory_mb"] = torch.cuda.max_memory_allocated() / 2**20
+    return result
+
+
+def _count(agent: Any) -> int:
+    import torch
+
+    mods = [agent.wm, agent.explorer, agent.achiever, agent.distance]
+    mods += [t for t in agent.terms.values() if isinstance(t, torch.nn.Module)]
+    return sum(p.numel() for m in mods for p in m.parameters())
+
+
 def run(args: argparse.Namespace) -> int:
-    raise NotImplementedError
+    result = measure(args)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        for k, v in result.items():
+            print(f"{k:36s} {v:.4g}" if isinstance(v, float) else f"{k:36s} {v}")
+    return 0

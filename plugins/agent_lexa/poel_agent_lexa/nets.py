@@ -6,6 +6,13 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+#: Conv layers run in channels-last memory format (oneDNN's fast path on CPU); False is the naive reference.
+CHANNELS_LAST = True
+
+
+def _layout(x: torch.Tensor) -> torch.Tensor:
+    return x.contiguous(memory_format=torch.channels_last) if CHANNELS_LAST else x.contiguous()
+
 
 def mlp(inp: int, out: int, units: int, layers: int, act: type[nn.Module] = nn.ELU) -> nn.Sequential:
     """``layers`` hidden layers of ``units`` then a linear output (out=0: no output layer)."""
@@ -31,7 +38,7 @@ class ConvEncoder(nn.Module):
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         lead = image.shape[:-3]
         x = image.reshape(-1, *image.shape[-3:]).permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (N, 3, 64, 64)
-        x = x.contiguous(memory_format=torch.channels_last)
+        x = _layout(x)
         for conv in self.convs:
             x = F.elu(conv(x))
         return x.reshape(*lead, -1)  # (..., 1024)
@@ -52,7 +59,7 @@ class ConvDecoder(nn.Module):
     def forward(self, feat: torch.Tensor) -> torch.Tensor:
         lead = feat.shape[:-1]
         x = self.fc(feat.reshape(-1, feat.shape[-1]))[:, :, None, None]  # (N, 1024, 1, 1)
-        x = x.contiguous(memory_format=torch.channels_last)
+        x = _layout(x)
         for i, deconv in enumerate(self.deconvs):
             x = deconv(x)
             if i < len(self.deconvs) - 1:

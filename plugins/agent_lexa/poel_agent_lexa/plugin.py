@@ -27,3 +27,7 @@ def poel_commands(register):
     from .bench import configure, run
 
     register("bench agent", "time the LEXA update, imagination, a whole run; memory and replay size", configure, run)
+
+    from . import curve
+
+    register("bench curve", "learning curve of a run against a baseline run: PNG + JSON", curve.configure, curve.run)

@@ -33,8 +33,11 @@ class Ensemble(nn.Module):
             self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(torch.empty(k, 1, b).uniform_(-1 / math.sqrt(a), 1 / math.sqrt(a))))
         self.k = k
+        self.naive = False  # True: one head at a time (the reference the fused path is benchmarked against)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.naive:
+            return self._forward_per_head(x)
         h = x.unsqueeze(0).expand(self.k, *x.shape)  # (K, N, in)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
@@ -42,6 +45,18 @@ class Ensemble(nn.Module):
             if i < last:
                 h = nn.functional.elu(h)
         return h  # (K, N, out)
+
+    def _forward_per_head(self, x: torch.Tensor) -> torch.Tensor:
+        outs = []
+        last = len(self.weights) - 1
+        for k in range(self.k):
+            h = x
+            for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+                h = torch.addmm(b[k], h, w[k])
+                if i < last:
+                    h = nn.functional.elu(h)
+            outs.append(h)
+        return torch.stack(outs)
 
 
 class Disagreement(nn.Module):
