@@ -25,7 +25,7 @@ SYSTEM = (
     "If the purpose is about none of the objects, give an empty list and say why."
 )
 
-RATIONALE_MAX_CHARS = 300
+RATIONALE_MAX_CHARS = 240  # one sentence; also bounds the tokens a weak model can ramble
 
 
 @dataclass(frozen=True)

@@ -94,6 +94,14 @@ def llama_server(smollm2, tmp_path_factory) -> str:
             proc.wait()
 
 
+@pytest.fixture(scope="session")
+def openai(llama_server) -> LlavaInterpreter:
+    """The OpenAI-compatible backend on that server, shared by the session."""
+    interp = LlavaInterpreter(server=llama_server, api="openai")
+    yield interp
+    interp.close()
+
+
 # ---------------------------------------------------------------------- Ollama stand-in
 class FakeOllama:
     """A small HTTP server speaking Ollama's ``/api/show`` and ``/api/chat`` request and response shapes.
@@ -184,11 +192,14 @@ class FakeOllama:
 
             def _send(self, status: int, payload: dict) -> None:
                 data = json.dumps(payload).encode()
-                self.send_response(status)
-                self.send_header("Content-Type", "application/json")
-                self.send_header("Content-Length", str(len(data)))
-                self.end_headers()
-                self.wfile.write(data)
+                try:
+                    self.send_response(status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(data)))
+                    self.end_headers()
+                    self.wfile.write(data)
+                except (BrokenPipeError, ConnectionResetError):  # the client timed out first, as tested
+                    pass
 
             def log_message(self, *args):  # keep the test output clean
                 pass

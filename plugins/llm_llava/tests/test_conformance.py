@@ -22,10 +22,6 @@ class TestLocalConformance(InterpreterConformance):
 class TestOpenAIServerConformance(InterpreterConformance):
     capabilities = {"text"}
 
-    @pytest.fixture(scope="class")
-    def interpreter(self, llama_server):
-        from poel_llm_llava import LlavaInterpreter
-
-        interp = LlavaInterpreter(server=llama_server, api="openai")
-        yield interp
-        interp.close()
+    @pytest.fixture
+    def interpreter(self, openai):
+        return openai

@@ -21,13 +21,6 @@ OBJECTS = list(DEFAULT_SCENE.objects)
 NAMES = [o.name for o in OBJECTS]
 
 
-@pytest.fixture(scope="module")
-def openai(llama_server):
-    interp = LlavaInterpreter(server=llama_server, api="openai")
-    yield interp
-    interp.close()
-
-
 # ---------------------------------------------------------------------- OpenAI-compatible (real server)
 def test_openai_answers_valid_json(openai, smollm2):
     result = openai.interpret("learn to manipulate blue objects", OBJECTS)
