@@ -163,7 +163,7 @@ def run(opts: RunOptions) -> dict[str, Any]:
         if found is not None:
             path, _, state = found
             agent.load_state_dict(state["agent"])
-            replay.restore(state["replay"])
+            replay.restore(state["replay"], prune=True)
             rng.bit_generator.state = state["rng"]
             counters.update(state["counters"])
             last_ckpt = path.name

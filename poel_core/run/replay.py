@@ -97,8 +97,12 @@ class Replay:
         """What a checkpoint records: the ids held and the next id."""
         return {"ids": list(self.episodes), "next_id": self.next_id}
 
-    def restore(self, state: Mapping[str, object]) -> None:
-        """Reload exactly the episodes a checkpoint recorded; drop chunks written after it."""
+    def restore(self, state: Mapping[str, object], prune: bool = False) -> None:
+        """Reload exactly the episodes a checkpoint recorded.
+
+        ``prune=True`` (the run loop, on resume) also deletes chunks written
+        after that checkpoint; readers of a live run must leave it False.
+        """
         ids = [int(i) for i in state["ids"]]  # type: ignore[union-attr]
         missing = [i for i in ids if not self._path(i).exists()]
         if missing:
@@ -107,7 +111,8 @@ class Replay:
         self.episodes = OrderedDict((i, self._read(i)) for i in ids)
         self.next_id = int(state["next_id"])  # type: ignore[arg-type]
         self._current = []
-        self.prune(ids)
+        if prune:
+            self.prune(ids)
 
     def prune(self, keep: Iterable[int]) -> None:
         """Delete chunk files that neither memory nor ``keep`` (older checkpoints) refer to."""

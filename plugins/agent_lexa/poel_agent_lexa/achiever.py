@@ -3,7 +3,9 @@
 Temporal distance: D(e_i, e_j) regresses (j - i) / H for pairs i <= j of one
 imagined rollout (embeddings from the embed head), plus a fraction of
 negative pairs from different rollouts labelled 1; the reward is
--D(embed_hat_t, goal_embedding). Cosine: cos(feat_t, goal_feat).
+-D(embed_hat_t, goal_embedding). Cosine: cos(embed_hat_t, goal_embedding)
+(LEXA's cosine compares features; a goal given as one observation has no
+history for the GRU state, so here both variants compare embeddings).
 """
 
 from __future__ import annotations
@@ -60,6 +62,6 @@ class Distance(nn.Module):
         return {"distance/loss": loss.item()}
 
 
-def cosine_reward(feat: torch.Tensor, goal_feat: torch.Tensor) -> torch.Tensor:
-    """cos(feat_t, goal_feat): (H, N, F) x (N, F) -> (H, N)."""
-    return F.cosine_similarity(feat, goal_feat.expand_as(feat), dim=-1)
+def cosine_reward(embed: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """cos(embed_t, goal): (H, N, E) x (N, E) -> (H, N)."""
+    return F.cosine_similarity(embed, goal.expand_as(embed), dim=-1)

@@ -59,8 +59,7 @@ class LexaAgent:
         self.goal_reward = cfg["achiever"]["reward"]
         if self.goal_reward not in ("temporal", "cosine"):
             raise ConfigError(f"agent.achiever.reward {self.goal_reward!r} is not valid", "use temporal or cosine")
-        goal_dim = self.wm.embed_dim if self.goal_reward == "temporal" else feat
-        self.achiever = ActorCritic(feat, goal_dim, a, cfg["achiever"]).to(self.device)
+        self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"]).to(self.device)
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
         self.precision = cfg["precision"]
         self.updates = 0
@@ -93,15 +92,8 @@ class LexaAgent:
         return out
 
     def _goal_vector(self, goal: Mapping[str, np.ndarray]) -> torch.Tensor:
-        """The achiever's goal input (1, G): the goal's embedding, or its one-frame posterior feature."""
-        obs = {k: v.unsqueeze(0) for k, v in self._obs(goal).items()}
-        embed = self.wm.embed(obs)
-        if self.goal_reward == "temporal":
-            return embed
-        rssm = self.wm.rssm
-        post, _ = rssm.obs_step(rssm.initial(1, self.device), torch.zeros(1, self.spec.action_dim,
-                                                                          device=self.device), embed, sample=False)
-        return RSSM.feat(post)
+        """The achiever's goal input (1, E): the goal observation's embedding."""
+        return self.wm.embed({k: v.unsqueeze(0) for k, v in self._obs(goal).items()})
 
     def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:
         every = int(self.cfg["achieve_every"])
@@ -175,17 +167,14 @@ class LexaAgent:
 
         flat_embed = embed.reshape(-1, embed.shape[-1])
         perm = torch.as_tensor(self.rng.permutation(flat_embed.shape[0]), device=self.device)
-        if self.goal_reward == "temporal":
-            goal = flat_embed[perm]
+        goal = flat_embed[perm]  # (N, E): embeddings of other frames of the batch
 
-            def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
-                return -self.distance(self.wm.embed_head(traj["feat"][1:]), goal.expand(traj["feat"].shape[0] - 1,
-                                                                                         *goal.shape))
-        else:
-            goal = RSSM.feat(start)[perm]
-
-            def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
-                return cosine_reward(traj["feat"][1:], goal)
+        def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
+            embed_hat = self.wm.embed_head(traj["feat"][1:])  # (H, N, E)
+            if self.goal_reward == "cosine":
+                return cosine_reward(embed_hat, goal)
+            # the distance regresses [0, 1]; clamping keeps the actor from chasing its extrapolation
+            return -self.distance(embed_hat, goal.expand_as(embed_hat)).clamp(0.0, 1.0)
 
         with self._autocast():
             ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,

@@ -158,16 +158,22 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     imagine()
     result["imagined_steps_per_s"] = imagine.steps / imagine.seconds  # type: ignore[attr-defined]
     if args.compare:
-        agent.load_state_dict(state0)
-        fast = full()
+        precision = agent.precision
+        agent.precision = "fp32"
         _set_naive(True, agent)
         agent.load_state_dict(state0)
         naive = full()
         result["naive_full_update_s"] = _median_time(full, args.repeats)
         _set_naive(False, agent)
+        agent.load_state_dict(state0)
+        same = full()  # the fast path in fp32: the same arithmetic as the naive one
+        agent.precision = precision
+        agent.load_state_dict(state0)
+        fast = full()
         result["speedup"] = result["naive_full_update_s"] / result["full_update_s"]
-        diffs = {k: abs(fast[k] - naive[k]) / max(abs(naive[k]), 1e-8) for k in fast if k in naive}
-        result["naive_vs_fast_max_rel_loss_diff"] = max(diffs.values())
+        result["fp32_fast_vs_naive_max_rel_diff"] = _max_rel(same, naive)
+        result[f"{precision}_vs_fp32_rel_diff"] = {k: round(v, 5) for k, v in _rel(fast, naive).items()
+                                                   if "grad" not in k}
     t_env, t_act, bytes_per_step = _env_timing(args.sim, cfg, agent)
     every = cfg["run"]["train_every"]
     result["sim"] = args.sim
@@ -180,6 +186,15 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     if args.device.startswith("cuda"):
         result["peak_gpu_memory_mb"] = torch.cuda.max_memory_allocated() / 2**20
     return result
+
+
+def _rel(a: dict[str, float], b: dict[str, float]) -> dict[str, float]:
+    return {k: abs(a[k] - b[k]) / max(abs(b[k]), 1e-8) for k in a if k in b}
+
+
+def _max_rel(a: dict[str, float], b: dict[str, float]) -> float:
+    """Largest relative difference over the losses (gradient norms excluded: they amplify round-off)."""
+    return max(v for k, v in _rel(a, b).items() if "grad" not in k)
 
 
 def _count(agent: Any) -> int:

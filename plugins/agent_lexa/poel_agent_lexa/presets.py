@@ -23,17 +23,23 @@ PAPER_AGENT: dict[str, Any] = {
     "imag_starts": 0,  # imagine from this many posterior states of the batch (0: all B x T, as LEXA)
     "model": {"stoch": 50, "deter": 200, "hidden": 200, "cnn_depth": 32, "embed": 1024, "units": 400, "layers": 4,
               "embed_units": 400, "embed_layers": 3, "kl_balance": 0.8, "kl_free": 1.0, "kl_scale": 1.0,
+              "state_scale": 10.0,
               "lr": 3e-4, "eps": 1e-5, "clip": 100.0},
     "explorer": _AC | {"rewards": {"disagreement": 1.0},
                        "reward_options": {"disagreement": {"heads": 10, "units": 400, "layers": 4, "lr": 3e-4}}},
-    "achiever": _AC | {"reward": "temporal",  # temporal | cosine
+    "achiever": _AC | {"reward": "temporal",  # temporal (-D(embed_hat, goal)) | cosine (cos(embed_hat, goal))
                        "distance": {"units": 128, "layers": 4, "lr": 8e-5, "pairs": 256, "negatives": 0.1,
                                     "clip": 100.0}},
 }
 
 
-def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int) -> dict[str, Any]:
-    """A state-mode model for 2 shared CPU cores: 2-layer MLPs of ``units``, fewer heads and starts."""
+def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int, reward: str) -> dict[str, Any]:
+    """A state-mode model for 2 shared CPU cores: 2-layer MLPs of ``units``, fewer heads and starts.
+
+    The cpu preset's achiever uses the cosine reward: it is dense from the first update, while the
+    temporal distance is learned from imagined rollouts and says "far" (1) for every goal more than a
+    horizon away until the achiever already reaches nearby goals, which takes longer than an hour here.
+    """
     ac = {"actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2, "actor_lr": lr,
           "value_lr": lr}
     return {
@@ -42,7 +48,7 @@ def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: 
         "model": {"stoch": stoch, "deter": units, "hidden": units, "embed": units, "units": units, "layers": 2,
                   "embed_units": units, "embed_layers": 2},
         "explorer": ac | {"reward_options": {"disagreement": {"heads": heads, "units": units, "layers": 2}}},
-        "achiever": ac | {"distance": {"units": 64, "layers": 2, "pairs": 256, "lr": lr}},
+        "achiever": ac | {"reward": reward, "distance": {"units": 64, "layers": 2, "pairs": 256, "lr": lr}},
     }
 
 
@@ -54,6 +60,6 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128))),
-    "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0))),
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="cosine"))),
+    "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0, reward="temporal"))),
 }

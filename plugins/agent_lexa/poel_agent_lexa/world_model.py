@@ -1,8 +1,12 @@
 """The world model: encoder, RSSM, decoder and the embedding-prediction head, trained together.
 
 ``pixels`` mode encodes the 64x64 image with the conv encoder (LEXA);
-``state`` mode encodes ``[proprio, objects]`` (8 + 3 x 7 = 29 numbers) with an
-MLP. The decoder reconstructs the encoder's input (Normal, unit std); the
+``state`` mode encodes ``[proprio, objects]`` (8 + 3 x 7 = 29 numbers), times
+``state_scale``, with an MLP. The scale is the inverse of the decoder's
+standard deviation: with unit std a 0.15 rad joint error costs 0.01 nats,
+which the KL's free nats swamp, so the model never becomes precise enough
+for 0.2 rad posture goals; at scale 10 the same error costs about 1 nat.
+The decoder reconstructs the encoder's input (Normal, unit std); the
 embed head predicts the encoder embedding from stop-gradient features, so
 the achiever can compare imagined states with goal embeddings.
 """
@@ -44,18 +48,19 @@ class WorldModel(nn.Module):
             self.decoder = mlp(feat, obs_dim, cfg["units"], cfg["layers"])
         self.embed_head = mlp(feat, embed, cfg["embed_units"], cfg["embed_layers"])
         self.kl_balance, self.kl_free, self.kl_scale = cfg["kl_balance"], cfg["kl_free"], cfg["kl_scale"]
+        self.state_scale = float(cfg["state_scale"])
 
     def target(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """What the decoder reconstructs: image in [-0.5, 0.5] (..., 64, 64, 3) or the state vector."""
         if self.obs_mode == "pixels":
             return obs["image"].float() / 255.0 - 0.5
-        return state_vector(obs)
+        return state_vector(obs) * self.state_scale
 
     def embed(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """Observation(s) -> embedding (..., E)."""
         if self.obs_mode == "pixels":
             return self.encoder(obs["image"])
-        return self.encoder(state_vector(obs))
+        return self.encoder(state_vector(obs) * self.state_scale)
 
     def loss(self, batch: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, State, torch.Tensor, dict[str, Any]]:
         """World-model loss on a (B, T) batch; returns (loss, posterior, embeddings, metrics)."""

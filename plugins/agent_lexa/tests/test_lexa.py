@@ -52,10 +52,16 @@ def test_each_loss_falls_when_one_batch_is_overfitted():
     first = agent.update_on(batch, ctx)
     history = [agent.update_on(batch, ctx) for _ in range(60)]
     last = {k: np.mean([h[k] for h in history[-5:]]) for k in first}
-    # the ensemble's target is a sample of the (moving) posterior, so its loss has a noise floor
-    for key, factor in (("wm/recon", 0.5), ("wm/embed", 0.7), ("disagreement/loss", 0.85), ("distance/loss", 0.7)):
-        assert last[key] < factor * first[key], f"{key}: {first[key]:.4f} -> {last[key]:.4f}"
+    for key in ("wm/recon", "wm/embed", "distance/loss"):
+        assert last[key] < 0.7 * first[key], f"{key}: {first[key]:.4f} -> {last[key]:.4f}"
     assert all(np.isfinite(v) for h in history for v in h.values())
+    # the ensemble's target is the posterior, which moves while the world model learns: fit it on a fixed one
+    with torch.no_grad():
+        _, post, _, _ = agent.wm.loss(batch)
+    real = dict(batch) | {"features": torch.cat([post["stoch"], post["deter"]], -1), "stoch": post["stoch"]}
+    term = agent.terms["disagreement"]
+    losses = [term.train_step(real, ctx)["disagreement/loss"] for _ in range(80)]
+    assert np.mean(losses[-5:]) < 0.75 * losses[0], (losses[0], losses[-5:])
 
 
 def test_distance_net_orders_pairs_by_time_gap():

@@ -99,6 +99,8 @@ def test_replay_restore_reloads_exactly_and_drops_later_chunks(tmp_path):
     _episode(replay, 6, 99.0)  # written after the "checkpoint"
     again = Replay(tmp_path, capacity=1000, on_disk=True)
     again.restore(state)
+    assert (tmp_path / "ep_00000003").exists()  # a reader never deletes
+    again.restore(state, prune=True)
     assert list(again.episodes) == [0, 1, 2] and again.next_id == 3
     for i in range(3):
         for k in replay.episodes[i]:
