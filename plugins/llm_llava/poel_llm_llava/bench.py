@@ -6,7 +6,9 @@ measured: the backend the flags or POEL_LLAVA_* variables configure (a
 LLaVA GGUF pair, an Ollama or an OpenAI-compatible server). Each backend
 answers the conformance kit's purposes on the default scene ``--repeats``
 times; the first answer is reported on its own because servers load the
-model on the first request.
+model on the first request. ``completion_tokens_per_s`` is generated tokens
+over the time spent in the model (prompt evaluation included), as the
+backend reports them.
 """
 
 from __future__ import annotations
@@ -114,7 +116,7 @@ def measure(label: str, options: dict[str, Any], repeats: int, image=None) -> di
         retries=attempts - len(latencies),
         fallbacks=fallbacks,
         well_formed=valid,
-        tokens_per_s=round(tokens / model_s, 1) if model_s > 0 and tokens else None,
+        completion_tokens_per_s=round(tokens / model_s, 1) if model_s > 0 and tokens else None,
     )
     return row
 
@@ -129,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=2))
     else:
         cols = ["backend", "model", "load_s", "first_s", "mean_s", "median_s", "max_s", "interpretations",
-                "retries", "fallbacks", "tokens_per_s"]
+                "retries", "fallbacks", "completion_tokens_per_s"]
         print(table(cols, [[r.get(c) for c in cols] for r in rows]))
         for r in rows:
             if "error" in r:

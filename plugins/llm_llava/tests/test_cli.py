@@ -55,7 +55,7 @@ def test_bench_interpreter(ollama, threads, capsys):
         assert row["interpretations"] == 5 and row["well_formed"] == 5
         assert 0 < row["load_s"] and 0 < row["min_s"] <= row["median_s"] <= row["max_s"]
         assert row["attempts"] >= 5 and row["retries"] == row["attempts"] - 5
-    assert rows[0]["model"].startswith("SmolLM2") and rows[0]["tokens_per_s"] > 0
+    assert rows[0]["model"].startswith("SmolLM2") and rows[0]["completion_tokens_per_s"] > 0
     assert rows[1]["model"] == "llava:7b-v1.5-q4_0" and rows[1]["takes_images"] is True
 
 
