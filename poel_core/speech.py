@@ -13,7 +13,7 @@ from .records import Purpose, SceneObject
 PURPOSE_VERBS = ("learn to", "")
 PURPOSE_ACTIONS = ("manipulate", "pick up", "lift", "push", "move", "grasp", "reach", "touch", "play with")
 #: Verbs that take a destination ("put the red cube in the grey box").
-PURPOSE_PLACEMENTS = ("put", "place", "sort", "drop", "stack")
+PURPOSE_PLACEMENTS = ("put", "sort", "stack")
 #: Prepositions that introduce that destination.
 PURPOSE_PLACES = ("in", "into", "inside", "on", "onto", "next to")
 #: Words that open an exclusion ("everything except the blue cube").

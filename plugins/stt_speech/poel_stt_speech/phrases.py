@@ -1,0 +1,33 @@
+"""The spoken-purpose test set: phrasings with the objects each one is about.
+
+It is data shipped with the package (``data/phrases.json``) so that the
+tests and ``poel bench speech`` measure the same sentences. ``relevant``
+names objects of the core's default scene.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+
+from .grammar import words_of
+
+
+@dataclass(frozen=True)
+class Phrase:
+    """A purpose sentence as written (punctuation gives the synthetic voice its pauses)."""
+
+    text: str
+    relevant: tuple[str, ...]
+
+    @property
+    def words(self) -> list[str]:
+        """The words a recogniser should return."""
+        return words_of(self.text)
+
+
+def load_phrases() -> list[Phrase]:
+    """Every phrasing of the set, in file order."""
+    raw = json.loads(resources.files(__package__).joinpath("data/phrases.json").read_text())
+    return [Phrase(p["text"], tuple(p["relevant"])) for p in raw["phrases"]]

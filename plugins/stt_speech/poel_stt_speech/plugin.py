@@ -1,0 +1,44 @@
+"""Entry point of the speech plugin: the ``sphinx``, ``whisper`` and ``vosk`` backends and two commands."""
+
+from __future__ import annotations
+
+from poel_core import SpeechBackend, hookimpl
+
+
+def _sphinx(**options: object):
+    from .sphinx import SphinxSpeech
+
+    return SphinxSpeech(**options)
+
+
+def _whisper(**options: object):
+    from .local_models import WhisperSpeech
+
+    return WhisperSpeech(**options)
+
+
+def _vosk(**options: object):
+    from .local_models import VoskSpeech
+
+    return VoskSpeech(**options)
+
+
+@hookimpl
+def poel_speech():
+    return [
+        SpeechBackend("sphinx", _sphinx, "CMU PocketSphinx, offline; mode=scene (grammar of the scene) or open",
+                      {"offline", "grammar", "file", "microphone"}),
+        SpeechBackend("whisper", _whisper, "Whisper on a local model (model=PATH or POEL_WHISPER_MODEL)",
+                      {"offline", "local-model", "file", "microphone"}),
+        SpeechBackend("vosk", _vosk, "Vosk on a local model (model=PATH or POEL_VOSK_MODEL)",
+                      {"offline", "local-model", "grammar", "file", "microphone"}),
+    ]
+
+
+@hookimpl
+def poel_commands(register):
+    from . import cli
+
+    register("listen", "recognise a spoken purpose from a file or the microphone", cli.listen_args, cli.listen)
+    register("bench speech", "speech recognition accuracy and speed on synthesised purposes",
+             cli.bench_args, cli.bench)
