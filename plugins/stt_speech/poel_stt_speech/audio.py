@@ -2,7 +2,9 @@
 
 Sphinx's acoustic model wants 16 kHz mono 16-bit PCM; SpeechRecognition's
 ``AudioFile`` reads the three formats, mixes stereo down and resamples, so
-every engine here starts from the same :class:`Clip`. Files that cannot be
+every engine here starts from the same :class:`Clip`. Files it cannot read
+(float samples, more than two channels, other containers) go through sox
+when sox is installed. Files that cannot be
 read, and recordings with no speech-level sound in them, raise
 :class:`~poel_core.errors.PoelError` before any decoder runs, so the user
 hears why instead of getting an empty transcript.
@@ -18,7 +20,7 @@ import numpy as np
 from poel_core.errors import MissingDependencyError, PoelError
 
 RATE = 16000  # Hz, what the bundled acoustic models were trained on
-CONVERT_HINT = "convert it with: sox INPUT -r 16000 -c 1 -b 16 OUTPUT.wav"
+CONVERT_HINT = "convert it to a 16-bit WAV, e.g. with: sox INPUT -r 16000 -c 1 -b 16 OUTPUT.wav"
 #: A 20 ms frame counts as sound above this RMS (about -46 dBFS of int16 full scale).
 SOUND_RMS = 160.0
 #: A clip needs this much sound to be worth decoding.
@@ -92,7 +94,7 @@ def from_bytes(raw: bytes, rate: int, width: int, source: str) -> Clip:
 
 
 def load(path: str | Path) -> Clip:
-    """Read a WAV, FLAC or AIFF file; anything else is a PoelError that says how to convert it."""
+    """Read a WAV, FLAC or AIFF file (others through sox, when installed); a PoelError says how to convert."""
     try:
         import speech_recognition as sr
     except ImportError as exc:
@@ -101,18 +103,33 @@ def load(path: str | Path) -> Clip:
         ) from exc
     p = Path(path)
     if not p.is_file():
-        raise PoelError(f"audio file {str(path)!r} does not exist", "check the path")
+        what = "is a directory" if p.is_dir() else "does not exist"
+        raise PoelError(f"audio file {str(path)!r} {what}", "pass the path of a WAV, FLAC or AIFF file")
     try:
         with sr.AudioFile(str(p)) as src:
             data = sr.Recognizer().record(src)
-    except (ValueError, AssertionError, EOFError, OSError) as exc:
-        raise PoelError(
-            f"cannot read {p.name} as WAV (PCM), FLAC or AIFF audio: {exc or type(exc).__name__}", CONVERT_HINT
-        ) from None
-    except Exception as exc:  # the wave/aifc modules raise their own Error types on odd headers
-        raise PoelError(f"cannot read {p.name} as audio: {type(exc).__name__}: {exc}", CONVERT_HINT) from None
+    except Exception as exc:  # wave/aifc raise their own Error types; SR raises ValueError and AssertionError
+        converted = _via_sox(p)
+        if converted is None:
+            why = "not PCM WAV, FLAC or AIFF, or damaged" if isinstance(exc, ValueError) else str(exc) or repr(exc)
+            raise PoelError(f"cannot read {p.name} as audio ({why})", CONVERT_HINT) from None
+        return converted
     raw = data.get_raw_data(convert_rate=RATE, convert_width=2)
     return Clip(np.frombuffer(raw, dtype="<i2").copy(), p.name)
+
+
+def _via_sox(path: Path) -> Clip | None:
+    """Formats SpeechRecognition cannot read (float WAV, more than two channels, OGG ...) via sox, if present."""
+    import shutil
+    import subprocess
+
+    if shutil.which("sox") is None:
+        return None
+    proc = subprocess.run(["sox", "-R", "-V1", str(path), "-t", "raw", "-e", "signed-integer", "-b", "16",
+                           "-L", "-r", str(RATE), "-c", "1", "-"], capture_output=True, check=False)
+    if proc.returncode != 0 or not proc.stdout:
+        return None
+    return Clip(np.frombuffer(proc.stdout, dtype="<i2").copy(), path.name)
 
 
 def record(seconds: float, device: int | str | None = None) -> Clip:
@@ -141,7 +158,8 @@ def _record_pyaudio(seconds: float, device: int | str | None, first: BaseExcepti
     except (AttributeError, ImportError, OSError) as exc:
         raise MissingDependencyError(
             f"recording needs sounddevice or PyAudio (sounddevice: {first}; PyAudio: {exc})",
-            "install one: pip install sounddevice (with the PortAudio library), or pip install pyaudio",
+            "install the PortAudio library for sounddevice (apt-get install libportaudio2), "
+            "or pip install pyaudio; or record a file and pass --audio FILE",
         ) from None
     try:
         with mic as src:

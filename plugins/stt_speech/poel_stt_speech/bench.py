@@ -6,7 +6,9 @@ sentence accuracy (exact word match), the real-time factor (seconds of
 decoding per second of audio) and, for every sentence recognised exactly,
 whether the ``rule`` interpreter (looked up by name in the registry) picks
 the objects the phrase is about. A sentence the recogniser refuses counts
-as all its words deleted.
+as all its words deleted. Distractors (sentences that are not purposes)
+count how often the recogniser refuses, as it should, rather than turning
+them into some purpose.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from poel_core.speech import scene_vocabulary
 from . import audio as audio_io
 from .grammar import words_of
 from .metrics import edit_distance, word_error_rate
-from .phrases import Phrase, load_phrases
+from .phrases import Phrase, load_distractors, load_phrases
 from .synth import Voice, synthesize
 
 #: The voices of the default report: the reference voice, then espeak's default synthesiser.
@@ -57,8 +59,8 @@ def parse_voice(spec: str) -> Voice:
 
 
 def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), interpreter: str = "rule",
-             backend: str = "sphinx", **options: Any) -> dict[str, Any]:
-    """Transcribe every phrase in ``mode``; returns the summary and per-sentence trials."""
+             backend: str = "sphinx", distractors: Sequence[str] = (), **options: Any) -> dict[str, Any]:
+    """Transcribe every phrase (and distractor) in ``mode``; returns the summary and per-sentence trials."""
     registry = get_registry()
     stt = registry.create("speech", backend, mode=mode, **options)
     rule = registry.create("interpreter", interpreter)
@@ -87,6 +89,13 @@ def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), inter
             trial.objects_right = got.matched and set(got.relevant) == set(phrase.relevant)
         trials.append(trial)
     exact = [t for t in trials if t.exact]
+    accepted: list[dict[str, str]] = []
+    for text in distractors:
+        try:
+            accepted.append({"said": text, "heard": stt.transcribe(synthesize(text, voice),
+                                                                   vocabulary=vocabulary).text})
+        except PoelError:
+            pass
     return {
         "voice": voice.key(),
         "mode": mode,
@@ -99,6 +108,9 @@ def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), inter
         "objects_checked": len(exact),
         "realtime_factor": round(sum(t.seconds_compute for t in trials) / sum(t.seconds_audio for t in trials), 4),
         "seconds_audio": round(sum(t.seconds_audio for t in trials), 2),
+        "distractors": len(distractors),
+        "distractors_refused": len(distractors) - len(accepted),
+        "distractors_accepted": accepted,
         "trials": [asdict(t) for t in trials],
     }
 
@@ -107,5 +119,6 @@ def run(modes: Sequence[str] = ("scene", "open"), voices: Sequence[Voice] = VOIC
         **options: Any) -> dict[str, Any]:
     """The whole benchmark: every voice and mode over the phrase set (the first ``limit`` phrases if given)."""
     phrases = load_phrases()[:limit] if limit else load_phrases()
+    distractors = load_distractors()[:limit] if limit else load_distractors()
     return {"phrases": len(phrases),
-            "runs": [run_mode(m, phrases, voice=v, **options) for v in voices for m in modes]}
+            "runs": [run_mode(m, phrases, voice=v, distractors=distractors, **options) for v in voices for m in modes]}

@@ -2,7 +2,8 @@
 
 It is data shipped with the package (``data/phrases.json``) so that the
 tests and ``poel bench speech`` measure the same sentences. ``relevant``
-names objects of the core's default scene.
+names objects of the core's default scene. Distractors (sentences that are
+not purposes) measure how often scene mode refuses what it should.
 """
 
 from __future__ import annotations
@@ -27,7 +28,15 @@ class Phrase:
         return words_of(self.text)
 
 
+def _data() -> dict:
+    return json.loads(resources.files(__package__).joinpath("data/phrases.json").read_text())
+
+
 def load_phrases() -> list[Phrase]:
     """Every phrasing of the set, in file order."""
-    raw = json.loads(resources.files(__package__).joinpath("data/phrases.json").read_text())
-    return [Phrase(p["text"], tuple(p["relevant"])) for p in raw["phrases"]]
+    return [Phrase(p["text"], tuple(p["relevant"])) for p in _data()["phrases"]]
+
+
+def load_distractors() -> list[str]:
+    """Sentences that are not purposes about the scene (a scene-mode recogniser should refuse them)."""
+    return list(_data()["distractors"])

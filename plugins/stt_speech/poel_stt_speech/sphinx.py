@@ -92,7 +92,7 @@ class SphinxSpeech:
     name = "sphinx"
 
     def __init__(self, mode: str = "scene", hmm: str | None = None, lm: str | None = None,
-                 dictionary: str | None = None, decoder: dict[str, Any] | None = None, nbest: int = 20) -> None:
+                 dictionary: str | None = None, decoder: dict[str, Any] | None = None, nbest: int = 50) -> None:
         if mode not in MODES:
             raise ConfigError(f"unknown speech mode {mode!r}", f"choose one of: {', '.join(MODES)}")
         self.mode = mode
