@@ -56,8 +56,10 @@ class ActorCritic(nn.Module):
     def __init__(self, feat_dim: int, goal_dim: int, action_dim: int, cfg: Mapping[str, Any]) -> None:
         super().__init__()
         inp = feat_dim + goal_dim
-        self.actor = Actor(inp, action_dim, cfg["actor_units"], cfg["actor_layers"])
-        self.value = mlp(inp, 1, cfg["value_units"], cfg["value_layers"])
+        # norm: LayerNorm in the hidden layers keeps unbounded inputs (stochastic means, embeddings) from
+        # saturating the tanh mean, where the actor's gradient vanishes
+        self.actor = Actor(inp, action_dim, cfg["actor_units"], cfg["actor_layers"], cfg["norm"])
+        self.value = mlp(inp, 1, cfg["value_units"], cfg["value_layers"], norm=cfg["norm"])
         self.slow_value = copy.deepcopy(self.value).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg["actor_lr"], eps=1e-5)
         self.value_opt = torch.optim.Adam(self.value.parameters(), lr=cfg["value_lr"], eps=1e-5)

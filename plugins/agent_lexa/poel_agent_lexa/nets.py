@@ -14,12 +14,13 @@ def _layout(x: torch.Tensor) -> torch.Tensor:
     return x.contiguous(memory_format=torch.channels_last) if CHANNELS_LAST else x.contiguous()
 
 
-def mlp(inp: int, out: int, units: int, layers: int, act: type[nn.Module] = nn.ELU) -> nn.Sequential:
-    """``layers`` hidden layers of ``units`` then a linear output (out=0: no output layer)."""
+def mlp(inp: int, out: int, units: int, layers: int, act: type[nn.Module] = nn.ELU,
+        norm: bool = False) -> nn.Sequential:
+    """``layers`` hidden layers of ``units`` (LayerNorm before the activation if ``norm``), then a linear output."""
     mods: list[nn.Module] = []
     size = inp
     for _ in range(layers):
-        mods += [nn.Linear(size, units), act()]
+        mods += [nn.Linear(size, units)] + ([nn.LayerNorm(units)] if norm else []) + [act()]
         size = units
     if out:
         mods.append(nn.Linear(size, out))
@@ -70,9 +71,9 @@ class ConvDecoder(nn.Module):
 class Actor(nn.Module):
     """Tanh-mean Gaussian clipped to [-1, 1] with a straight-through gradient; std = 2 sigmoid(x/2) + 0.1."""
 
-    def __init__(self, inp: int, action_dim: int, units: int, layers: int) -> None:
+    def __init__(self, inp: int, action_dim: int, units: int, layers: int, norm: bool = False) -> None:
         super().__init__()
-        self.net = mlp(inp, 2 * action_dim, units, layers)
+        self.net = mlp(inp, 2 * action_dim, units, layers, norm=norm)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         mean, std = self.net(x).chunk(2, -1)

@@ -12,7 +12,7 @@ from typing import Any
 
 from poel_core.run.config import base_config, merge
 
-_AC = {"horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1e-4, "slow_every": 100, "clip": 100.0,
+_AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1e-4, "slow_every": 100, "clip": 100.0,
        "actor_units": 400, "actor_layers": 4, "actor_lr": 8e-5, "value_units": 400, "value_layers": 3,
        "value_lr": 8e-5}
 
@@ -40,8 +40,8 @@ def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: 
     temporal distance is learned from imagined rollouts and says "far" (1) for every goal more than a
     horizon away until the achiever already reaches nearby goals, which takes longer than an hour here.
     """
-    ac = {"actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2, "actor_lr": lr,
-          "value_lr": lr}
+    ac = {"norm": True, "actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2,
+          "actor_lr": lr, "value_lr": lr}
     return {
         "threads": threads,  # one thread: a loaded 2-core machine loses more to thread contention than it gains
         "imag_starts": starts,
