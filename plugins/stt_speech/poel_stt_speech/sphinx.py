@@ -100,6 +100,7 @@ class SphinxSpeech:
         self.decoder_options = {**(SCENE_DECODER if mode == "scene" else OPEN_DECODER), **(decoder or {})}
         self.nbest = nbest
         self._decoder: Any = None
+        self._cmn_start: str | None = None
         self._grammars: dict[tuple[str, ...], tuple[str, WordDFA]] = {}
 
     # ------------------------------------------------------------------ public
@@ -107,6 +108,7 @@ class SphinxSpeech:
         """Recognise a spoken purpose; ``vocabulary`` defaults to the words of the core's default scene."""
         clip = (audio if isinstance(audio, audio_io.Clip) else audio_io.load(audio)).require_sound().trimmed()
         decoder, dfa = self._ready(vocabulary)
+        self._normalise_to(decoder, clip)
         decoder.start_utt()
         decoder.process_raw(clip.raw, False, True)
         decoder.end_utt()
@@ -124,6 +126,21 @@ class SphinxSpeech:
             raise PoelError(f"no purpose recognised in {clip.source}", NOTHING_HINT[self.mode])
         return Purpose(text=" ".join(words), source="speech",
                        confidence=None if confidence is None else round(float(confidence), 3))
+
+    def _normalise_to(self, decoder: Any, clip: audio_io.Clip) -> None:
+        """Set the cepstral mean from this clip alone, so a result never depends on earlier clips.
+
+        pocketsphinx updates its mean estimate live across utterances; a
+        feature-only pass from a fixed start makes every transcription a
+        function of its own audio (the same in ``poel listen`` as in a
+        benchmark loop) at the cost of computing the features twice.
+        """
+        if self._cmn_start is None:
+            self._cmn_start = decoder.get_cmn()
+        decoder.set_cmn(self._cmn_start)
+        decoder.start_utt()
+        decoder.process_raw(clip.raw, True, True)  # no search: features (and the mean) only
+        decoder.end_utt()
 
     def _best_sentence(self, decoder: Any, dfa: WordDFA) -> list[str]:
         for i, alt in enumerate(decoder.nbest()):
