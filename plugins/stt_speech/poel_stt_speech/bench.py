@@ -3,7 +3,8 @@
 For each voice and mode the phrase set (:mod:`.phrases`) is spoken by
 espeak-ng and transcribed; the report gives corpus word error rate,
 sentence accuracy (exact word match), the real-time factor (seconds of
-decoding per second of audio) and, for every sentence recognised exactly,
+decoding per second of audio, by the wall clock and in CPU time, which a
+busy machine does not inflate) and, for every sentence recognised exactly,
 whether the ``rule`` interpreter (looked up by name in the registry) picks
 the objects the phrase is about. A sentence the recogniser refuses counts
 as all its words deleted. Distractors (sentences that are not purposes)
@@ -41,7 +42,8 @@ class Trial:
     heard: str | None
     confidence: float | None
     seconds_audio: float
-    seconds_compute: float
+    seconds_compute: float  # wall clock
+    seconds_cpu: float  # this process's CPU time: the same on a busy machine
     exact: bool
     word_errors: int
     objects_right: bool | None = None  # None: not checked (sentence not recognised exactly)
@@ -73,15 +75,15 @@ def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), inter
         pass  # a refusal here is measured below like any other
     trials: list[Trial] = []
     for phrase, clip in zip(phrases, clips, strict=True):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             heard = stt.transcribe(clip, vocabulary=vocabulary)
             text, confidence, error = heard.text, heard.confidence, ""
         except PoelError as exc:
             text, confidence, error = None, None, exc.message
-        elapsed = time.perf_counter() - start
+        elapsed, cpu = time.perf_counter() - start, time.process_time() - start_cpu
         hyp = words_of(text or "")
-        trial = Trial(phrase.text, text, confidence, round(clip.seconds, 3), round(elapsed, 4),
+        trial = Trial(phrase.text, text, confidence, round(clip.seconds, 3), round(elapsed, 4), round(cpu, 4),
                       hyp == phrase.words, edit_distance(phrase.words, hyp), error=error)
         if trial.exact:
             got = rule.interpret(text, objects)
@@ -89,6 +91,7 @@ def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), inter
             trial.objects_right = got.matched and set(got.relevant) == set(phrase.relevant)
         trials.append(trial)
     exact = [t for t in trials if t.exact]
+    audio_seconds = sum(t.seconds_audio for t in trials)
     accepted: list[dict[str, str]] = []
     for text in distractors:
         try:
@@ -106,8 +109,9 @@ def run_mode(mode: str, phrases: Sequence[Phrase], voice: Voice = Voice(), inter
         "refused": sum(1 for t in trials if t.heard is None),
         "objects_right": sum(1 for t in exact if t.objects_right),
         "objects_checked": len(exact),
-        "realtime_factor": round(sum(t.seconds_compute for t in trials) / sum(t.seconds_audio for t in trials), 4),
-        "seconds_audio": round(sum(t.seconds_audio for t in trials), 2),
+        "realtime_factor": round(sum(t.seconds_compute for t in trials) / audio_seconds, 4),
+        "cpu_realtime_factor": round(sum(t.seconds_cpu for t in trials) / audio_seconds, 4),
+        "seconds_audio": round(audio_seconds, 2),
         "distractors": len(distractors),
         "distractors_refused": len(distractors) - len(accepted),
         "distractors_accepted": accepted,

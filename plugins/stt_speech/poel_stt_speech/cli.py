@@ -93,7 +93,8 @@ def bench(args: argparse.Namespace) -> int:
     print(f"{report['phrases']} synthesised purpose phrasings")
     for r in report["runs"]:
         print(f"{r['voice']} / {r['mode']}: sentence accuracy {r['sentence_accuracy']:.0%}, WER {r['wer']:.3f}, "
-              f"{r['realtime_factor']:.3f} s compute per s of audio, refused {r['refused']}, "
+              f"{r['cpu_realtime_factor']:.3f} s CPU ({r['realtime_factor']:.3f} s wall) per s of audio, "
+              f"refused {r['refused']}, "
               f"objects right for {r['objects_right']}/{r['objects_checked']} exactly recognised, "
               f"distractors refused {r['distractors_refused']}/{r['distractors']}")
         for t in r["trials"]:

@@ -15,7 +15,8 @@ that pocketsphinx ships (SpeechRecognition's copy for ``recognize_sphinx``
 when that is missing; it scored lower on the phrase set). One decoder is
 loaded per backend and reused; each distinct vocabulary compiles its
 grammar once. Leading and trailing quiet is trimmed before decoding
-(see :meth:`.audio.Clip.trimmed`).
+(see :meth:`.audio.Clip.trimmed`), and the cepstral mean is taken from each
+clip alone, so a clip is heard the same whatever was decoded before it.
 """
 
 from __future__ import annotations
@@ -37,9 +38,6 @@ from .grammar import grammar_words, lexicon, rules
 
 MODES = ("scene", "open")
 FILLERS = {"<s>", "</s>", "<sil>", "<unk>"}
-#: pocketsphinx settings per mode (option ``decoder`` adds to them).
-SCENE_DECODER: dict[str, Any] = {}
-OPEN_DECODER: dict[str, Any] = {}
 NOTHING_HINT = {
     "scene": "speak a purpose about the scene, such as 'pick up the red cube', or try --mode open",
     "open": "speak clearly and close to the microphone, or use --mode scene",
@@ -56,7 +54,7 @@ class ModelFiles:
 
     @classmethod
     def find(cls, hmm: str | None = None, lm: str | None = None, dictionary: str | None = None) -> ModelFiles:
-        """SpeechRecognition's bundled en-US model, else pocketsphinx's; explicit paths win."""
+        """pocketsphinx's bundled en-US model, else SpeechRecognition's copy; explicit paths win."""
         base = _bundled_model()
         files = cls(hmm or base.hmm, lm or base.lm, dictionary or base.dictionary)
         for label, path in (("acoustic model", files.hmm), ("language model", files.lm),
@@ -87,7 +85,14 @@ def _bundled_model() -> ModelFiles:
 
 
 class SphinxSpeech:
-    """Audio -> :class:`Purpose` with PocketSphinx (see the module docstring for the modes)."""
+    """Audio -> :class:`Purpose` with PocketSphinx (see the module docstring for the modes).
+
+    ``confidence`` is the mean posterior probability of the recognised
+    words, and None when the sentence came from the n-best list (sphinx
+    gives no posterior for those). Options: ``mode``; ``hmm``, ``lm``,
+    ``dictionary`` (model paths); ``decoder`` (extra pocketsphinx
+    settings); ``nbest`` (how deep to look for a whole sentence).
+    """
 
     name = "sphinx"
 
@@ -97,7 +102,7 @@ class SphinxSpeech:
             raise ConfigError(f"unknown speech mode {mode!r}", f"choose one of: {', '.join(MODES)}")
         self.mode = mode
         self.files = ModelFiles.find(hmm, lm, dictionary)
-        self.decoder_options = {**(SCENE_DECODER if mode == "scene" else OPEN_DECODER), **(decoder or {})}
+        self.decoder_options = dict(decoder or {})  # extra pocketsphinx settings, e.g. {"beam": 1e-60}
         self.nbest = nbest
         self._decoder: Any = None
         self._cmn_start: str | None = None

@@ -94,7 +94,8 @@ def test_bench_speech_json(capsys, say):
     modes = {r["mode"]: r for r in report["runs"]}
     assert set(modes) == {"scene", "open"}
     for r in modes.values():
-        assert 0.0 <= r["sentence_accuracy"] <= 1.0 and r["wer"] >= 0.0 and r["realtime_factor"] > 0.0
+        assert 0.0 <= r["sentence_accuracy"] <= 1.0 and r["wer"] >= 0.0
+        assert r["realtime_factor"] > 0.0 and r["cpu_realtime_factor"] > 0.0
         assert len(r["trials"]) == 4 and r["objects_checked"] == sum(t["exact"] for t in r["trials"])
         assert r["distractors"] == 4
     assert modes["scene"]["sentence_accuracy"] > modes["open"]["sentence_accuracy"]
