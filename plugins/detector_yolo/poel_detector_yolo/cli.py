@@ -53,6 +53,8 @@ def train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="runs/detector", help="where ultralytics writes its run (default: runs/detector)")
     p.add_argument("--name", default="train", help="run name under --out (default: train)")
     p.add_argument("--model", default="yolov9t.yaml", help="model definition (default: yolov9t.yaml)")
+    p.add_argument("--init", help="start from this checkpoint instead of --model (fine-tuning)")
+    p.add_argument("--lr0", type=float, help="initial learning rate (default: 0.002)")
     p.add_argument("--sim", help="generate the dataset first (if --data is missing) from these simulator(s)")
     p.add_argument("-n", type=int, default=2000, help="images to generate with --sim (default: 2000)")
     p.add_argument("--ship", action="store_true",
@@ -70,7 +72,7 @@ def train_run(args: argparse.Namespace) -> int:
         write_dataset(sim_list(args.sim), args.n, args.data, args.imgsz, progress=_log)
     ship_to = DEFAULT_WEIGHTS if args.ship else args.weights_out
     best = train(args.data, args.epochs, args.imgsz, args.batch, args.out, args.name, args.model, ship_to=ship_to,
-                 hours=args.hours)
+                 hours=args.hours, init=args.init, **({"lr0": args.lr0} if args.lr0 else {}))
     print(f"best checkpoint: {best}")
     if ship_to:
         print(f"copied to: {ship_to} ({Path(ship_to).stat().st_size / 1e6:.1f} MB)")
@@ -82,6 +84,8 @@ def eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", default="pybullet", help="simulator backend(s), comma-separated (default: pybullet)")
     p.add_argument("--detector", default="yolo", help="detector backend (default: yolo)")
     p.add_argument("--weights", help="yolo checkpoint (default: the shipped one)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="option passed to the detector backend, e.g. tray_search=false (repeatable)")
     p.add_argument("-n", type=int, default=200, help="held-out images per simulator (default: 200)")
     p.add_argument("--seed", type=int, help="seed of the held-out scenes (default: 1000000, never used for training)")
     p.add_argument("--size", type=int, help="frame width given to the detector (default: the detector's own)")
@@ -97,8 +101,10 @@ def eval_run(args: argparse.Namespace) -> int:
 
     if args.n < 1:
         raise ConfigError(f"-n must be at least 1, got {args.n}", "pass -n 200")
+    from poel_core.cli.builtin import parse_options
+
     registry = get_registry()
-    options = {"weights": args.weights} if args.weights else {}
+    options = ({"weights": args.weights} if args.weights else {}) | parse_options(args.option)
     detector = registry.create("detector", args.detector, **options)
     results = []
     for name in sim_list(args.sim):
@@ -106,6 +112,7 @@ def eval_run(args: argparse.Namespace) -> int:
         try:
             r = evaluate(detector, sim, args.n, HELD_OUT_SEED if args.seed is None else args.seed, args.size)
             r["simulator"] = name
+            r["options"] = options
             results.append(r)
         finally:
             sim.close()

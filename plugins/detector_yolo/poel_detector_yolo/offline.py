@@ -1,8 +1,10 @@
-"""Importing ultralytics so that it never reaches the network.
+"""Importing ultralytics so that it never reaches the network, nor changes torch's threads.
 
 ``YOLO_OFFLINE`` must be set before the first import; training also passes
 ``amp=False`` (the AMP check downloads a model) and ``plots=False`` (plots
-download a font).
+download a font). On import ultralytics also sets ``OMP_NUM_THREADS=1`` when
+it is unset, which would quietly make torch single-threaded for the whole
+process (the agent included); that is undone here.
 """
 
 from __future__ import annotations
@@ -21,8 +23,15 @@ def yolo_class(verbose: bool = False) -> Any:
     """
     os.environ["YOLO_OFFLINE"] = "true"
     os.environ.setdefault("YOLO_VERBOSE", "true" if verbose else "false")
+    had_omp = "OMP_NUM_THREADS" in os.environ
     try:
+        import torch
+
+        threads = torch.get_num_threads()
         from ultralytics import YOLO
     except ImportError as exc:
         raise missing_dependency("ultralytics", "detector_yolo", exc) from exc
+    if not had_omp:
+        os.environ.pop("OMP_NUM_THREADS", None)
+        torch.set_num_threads(threads)
     return YOLO

@@ -13,6 +13,7 @@ from typing import Any
 
 from poel_core.errors import ConfigError
 
+from .assigner import smaller_box_wins
 from .offline import yolo_class
 
 #: Ultralytics training arguments that are ours, not its defaults.
@@ -48,6 +49,7 @@ def train(
     ship_to: str | Path | None = None,
     verbose: bool = True,
     hours: float | None = None,
+    init: str | Path | None = None,
     **overrides: Any,
 ) -> Path:
     """Train and return the path of the best checkpoint; copy it to ``ship_to`` if given.
@@ -55,6 +57,7 @@ def train(
     ``hours`` gives a wall-clock budget instead: ultralytics then re-plans the
     number of epochs (and the learning-rate schedule) after the first one so
     that training ends on time, which is how a shared CPU is best used.
+    ``init`` starts from a checkpoint instead of the ``model`` definition.
     """
     data_yaml = Path(data) / "data.yaml"
     if not data_yaml.exists():
@@ -66,25 +69,32 @@ def train(
         raise ConfigError(f"--epochs must be at least 1, got {epochs}", "pass --epochs 1 or more")
     if imgsz % 32:
         raise ConfigError(f"--imgsz must be a multiple of 32 (the network's stride), got {imgsz}", "try 128 or 160")
+    if init is not None and not Path(init).exists():
+        raise ConfigError(f"no checkpoint at {init}", "pass --init a .pt file written by 'poel detector train'")
     YOLO = yolo_class(verbose)
-    net = YOLO(model)
-    args = TRAIN_ARGS | {"close_mosaic": max(1, min(epochs // 5, 3))} | overrides
+    net = YOLO(str(init) if init is not None else model)
+    args = TRAIN_ARGS | {"close_mosaic": max(1, min(epochs // 5, 3))}
+    if init is not None:
+        args["warmup_epochs"] = 0.0  # the weights are trained already
+    args |= overrides
     if hours is not None:
         if hours <= 0:
             raise ConfigError(f"--hours must be positive, got {hours}", "pass e.g. --hours 0.5")
         args["time"] = hours
-    net.train(
-        data=str(data_yaml.resolve()),
-        epochs=epochs,
-        imgsz=imgsz,
-        batch=batch,
-        project=str(Path(out).resolve()),
-        name=name,
-        exist_ok=True,
-        seed=seed,
-        verbose=verbose,
-        **args,
-    )
+        args["close_mosaic"] = 1  # the epoch count is re-planned after epoch 1: only "the last one" is safe
+    with smaller_box_wins():
+        net.train(
+            data=str(data_yaml.resolve()),
+            epochs=epochs,
+            imgsz=imgsz,
+            batch=batch,
+            project=str(Path(out).resolve()),
+            name=name,
+            exist_ok=True,
+            seed=seed,
+            verbose=verbose,
+            **args,
+        )
     best = Path(net.trainer.best)
     if not best.exists():
         best = Path(net.trainer.last)

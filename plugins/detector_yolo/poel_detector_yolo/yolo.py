@@ -20,7 +20,9 @@ from poel_core.scene import DEFAULT_SCENE, Scene
 
 from .dataset import render_size
 from .lifting import lift
+from .metrics import iou
 from .offline import yolo_class
+from .tray_search import SCORE_FACTOR, search_trays
 
 #: The checkpoint shipped with the package (see the README for the command that made it).
 DEFAULT_WEIGHTS = Path(__file__).with_name("weights") / "yolov9t-poel.pt"
@@ -38,6 +40,7 @@ class YoloDetector:
         imgsz: int | None = None,
         render_size: int | None = None,
         unique: bool = True,
+        tray_search: bool = True,
         scene: Scene | None = None,
         device: str = "cpu",
     ) -> None:
@@ -55,6 +58,7 @@ class YoloDetector:
         self.render_size = int(render_size if render_size is not None else self.imgsz)
         self.conf = float(conf)
         self.unique = unique
+        self.tray_search = tray_search
         self.scene = scene
         self.device = device
         self.names: dict[int, str] = dict(self.model.names)
@@ -69,9 +73,16 @@ class YoloDetector:
 
     def raw(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Boxes (N, 4) xyxy in pixels of ``rgb`` (H, W, 3), scores (N,), class ids (N,)."""
-        result = self.model.predict(
-            np.ascontiguousarray(rgb[..., ::-1]), imgsz=self.imgsz, conf=self.conf, device=self.device, verbose=False
-        )[0]  # ultralytics reads numpy images as BGR
+        import torch
+
+        threads = torch.get_num_threads()  # ultralytics' device setup sets it to cores - 1 for the process
+        try:
+            result = self.model.predict(
+                np.ascontiguousarray(rgb[..., ::-1]), imgsz=self.imgsz, conf=self.conf, device=self.device,
+                verbose=False,
+            )[0]  # ultralytics reads numpy images as BGR
+        finally:
+            torch.set_num_threads(threads)
         b = result.boxes
         return b.xyxy.cpu().numpy(), b.conf.cpu().numpy(), b.cls.cpu().numpy().astype(int)
 
@@ -82,24 +93,36 @@ class YoloDetector:
         boxes, scores, classes = self.raw(src.rgb)
         h, w = frame.rgb.shape[:2]
         scale = w / src.rgb.shape[1]
-        out: list[Detection] = []
+        found: list[tuple[str, tuple[float, float, float, float], float]] = []  # label, box in src, score
         seen: set[str] = set()
         for k in np.argsort(-scores):
             label = self.names.get(int(classes[k]), str(classes[k]))
             if self.unique and label in seen:
                 continue
-            x0, y0, x1, y1 = (float(c) for c in boxes[k])
+            seen.add(label)
+            found.append((label, tuple(float(c) for c in boxes[k]), float(scores[k])))
+        if self.tray_search:
+            trays = {b.name for b in scene.boxes}
+            tray_hits = [(box, score) for label, box, score in found if label in trays]
+            # a "cube" with a tray's box is the nested-box failure: look for the cube itself instead
+            found = [f for f in found if f[0] in trays or all(iou(f[1], t) < 0.5 for t, _ in tray_hits)]
+            seen = {f[0] for f in found}
+            missing = {c.name: c.rgba[:3] for c in scene.cubes if c.name not in seen}
+            if missing and tray_hits:
+                for label, box in search_trays(src.rgb, [b for b, _ in tray_hits], missing).items():
+                    found.append((label, box, SCORE_FACTOR * max(s for _, s in tray_hits)))
+        out: list[Detection] = []
+        for label, (x0, y0, x1, y1), score in found:
             box = (max(0.0, x0 * scale), max(0.0, y0 * scale), min(float(w), x1 * scale), min(float(h), y1 * scale))
             if box[2] <= box[0] or box[3] <= box[1]:
                 continue
-            seen.add(label)
             obj = objects.get(label)
             position = lift(label, (x0, y0, x1, y1), src.camera, src.depth, scene, src.rgb)
             out.append(
                 Detection(
                     label=label,
                     box=box,
-                    score=float(np.clip(scores[k], 0.0, 1.0)),
+                    score=float(np.clip(score, 0.0, 1.0)),
                     position=position,
                     colour=obj.colour if obj else "",
                     kind=obj.kind if obj else "",
