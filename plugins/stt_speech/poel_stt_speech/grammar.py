@@ -1,7 +1,8 @@
 """Scene vocabulary -> a JSGF grammar of purpose sentences.
 
-Sphinx's general language model hears the synthetic or accented voice of a
-purpose as noise ("learn to manipulate blue objects" -> "the all"). A small
+Sphinx's general language model hears a synthetic voice's purposes as
+noise ("pick up the red cube" -> "to the reds to"; no sentence of the
+phrase set right, see ``poel bench speech``). A small
 grammar that only admits purpose sentences about the objects in the scene
 turns the same audio into the right words, so ``scene`` mode decodes
 against this grammar. It is built from the flat vocabulary the core passes

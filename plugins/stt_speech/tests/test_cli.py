@@ -66,7 +66,7 @@ def test_user_errors_exit_2_with_one_line(capsys, say, argv, message, monkeypatc
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-def test_unreadable_and_silent_audio_exit_2(capsys, tmp_path):
+def test_unreadable_and_silent_audio_exit_2(capsys, tmp_path, say):  # say: fails with a hint without sox
     import subprocess
 
     bad = tmp_path / "bad.wav"

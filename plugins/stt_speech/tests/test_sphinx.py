@@ -75,7 +75,7 @@ def test_most_sentences_that_are_not_purposes_are_refused(say, sphinx_scene):
     assert len(refused) >= len(load_distractors()) // 2, refused
 
 
-def test_silence_and_noise_are_refused(tmp_path, sphinx_scene):
+def test_silence_and_noise_are_refused(tmp_path, sphinx_scene, say):  # say: fails with a hint without sox
     import subprocess
 
     silence, noise = tmp_path / "silence.wav", tmp_path / "noise.wav"
