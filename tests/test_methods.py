@@ -113,3 +113,17 @@ def test_poel_run_saves_interpretation_and_starts_near_relevant(tmp_path):
     assert any("relevant: blue_cube" in line for line in logs)
     rows = [json.loads(line) for line in (tmp_path / "run" / "metrics.jsonl").read_text().splitlines()]
     assert any("focus/blue_cube/near" in r for r in rows)
+
+
+def test_spoken_purpose_runs_the_pipeline(tmp_path):
+    """--purpose-audio: real espeak-ng speech -> sphinx -> rule interpreter -> a POEL run."""
+    from poel_stt_speech.synth import require_tools, synthesize
+
+    require_tools()  # fails with an install hint when espeak-ng or sox is missing
+    wav = synthesize("learn to manipulate blue objects", directory=tmp_path)
+    spec = LaunchSpec(sim="pybullet", agent="random", preset="smoke", method="poel", steps=40,
+                      purpose_audio=str(wav), logdir=str(tmp_path / "run"), progress=False)
+    launch(spec, log=lambda s: None)
+    saved = json.loads((tmp_path / "run" / "purpose.json").read_text())
+    assert saved["source"] == "speech" and "blue" in saved["purpose"]
+    assert saved["interpretation"]["relevant"] == ["blue_cube"]
