@@ -13,6 +13,9 @@ import numpy as np
 
 from ..errors import PoelError
 
+#: Objects of the focus columns: fraction of explorer steps with the end effector within 15 cm.
+FOCUS_OBJECTS = ("red_cube", "green_cube", "blue_cube")
+
 #: The columns of the results table (the paper's goal groups).
 TABLE_GROUPS = ("posture", "reaching/blue", "reaching/green", "pushing/blue", "pushing/green",
                 "pick_place/blue", "pick_place/green", "all")
@@ -75,26 +78,40 @@ def results_table(groups: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any
                                "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0)}
         for g in TABLE_GROUPS:
             row[g] = mean_se([f[g] for f in finals if g in f])
+        for cube in FOCUS_OBJECTS:
+            row[f"near {cube}"] = mean_se([r["focus"][f"focus/{cube}/near"] for r in runs
+                                           if f"focus/{cube}/near" in r["focus"]])
         rows.append(row)
     return rows
 
 
+def _columns() -> list[str]:
+    return [*TABLE_GROUPS, *(f"near {c}" for c in FOCUS_OBJECTS)]
+
+
+def _cell(value: tuple[float, float], digits: int) -> str:
+    return f"{value[0]:.{digits}f} ± {value[1]:.{digits}f}" if np.isfinite(value[0]) else "-"
+
+
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    head = ["method", "seeds", "steps", *TABLE_GROUPS]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        cells = [r["method"], str(r["seeds"]), str(r["steps"])]
-        cells += [f"{r[g][0]:.2f} ± {r[g][1]:.2f}" if np.isfinite(r[g][0]) else "-" for g in TABLE_GROUPS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    """Success per goal group, then exploration focus (fraction of explorer steps near each cube)."""
+    out = []
+    for cols, digits in ((list(TABLE_GROUPS), 2), ([f"near {c}" for c in FOCUS_OBJECTS], 3)):
+        head = ["method", "seeds", "steps", *cols]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in rows:
+            cells = [r["method"], str(r["seeds"]), str(r["steps"])] + [_cell(r[c], digits) for c in cols]
+            lines.append("| " + " | ".join(cells) + " |")
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
 
 
 def table_csv(rows: Sequence[dict[str, Any]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["method", "seeds", "steps"] + [f"{g} {s}" for g in TABLE_GROUPS for s in ("mean", "se")])
+    w.writerow(["method", "seeds", "steps"] + [f"{g} {s}" for g in _columns() for s in ("mean", "se")])
     for r in rows:
-        w.writerow([r["method"], r["seeds"], r["steps"]] + [f"{x:.4f}" for g in TABLE_GROUPS for x in r[g]])
+        w.writerow([r["method"], r["seeds"], r["steps"]] + [f"{x:.4f}" for g in _columns() for x in r[g]])
     return buf.getvalue()
 
 
