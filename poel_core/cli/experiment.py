@@ -36,6 +36,7 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
     p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
     p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
+    p.add_argument("--device", default="cpu", help="cpu or cuda, for every run (default: cpu)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
@@ -55,7 +56,7 @@ def _experiment(args: argparse.Namespace) -> int:
     only = [o.strip() for o in args.only.split(",") if o.strip()]
     runs = GRIDS[args.grid](root, sim=args.sim, preset=args.config, steps=args.steps, seeds=args.seeds,
                             lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
-                            interpreter=args.interpreter, agent=args.agent)
+                            interpreter=args.interpreter, agent=args.agent, device=args.device)
     if args.dry_run:
         print(output.table(["label", "seed", "run directory", "status"],
                            [[r.label, r.spec.seed, r.spec.logdir, "complete" if is_complete(r) else "to run"]

@@ -40,7 +40,8 @@ ENTRIES: dict[str, dict[str, Any]] = {
 
 def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int | None = None,
                seeds: int = 3, lexa_seeds: int = 9, only: Sequence[str] = (), overrides: Sequence[str] = (),
-               detector: str = "oracle", interpreter: str = "rule", agent: str = "lexa") -> list[GridRun]:
+               detector: str = "oracle", interpreter: str = "rule", agent: str = "lexa",
+               device: str = "cpu") -> list[GridRun]:
     """The runs of the paper's comparison under ``root``."""
     unknown = [o for o in only if o not in ENTRIES]
     if unknown:
@@ -53,7 +54,7 @@ def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int
             spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
                               purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
                               seed=seed, logdir=str(Path(root) / f"{label}-s{seed}"), overrides=list(overrides),
-                              progress=False)
+                              device=device, progress=False)
             runs.append(GridRun(label, spec))
     return runs
 
