@@ -99,3 +99,23 @@ def require(error: BaseException | None = None) -> PoelError:
     tried = "; ".join(f"{k}: {v}" for k, v in failures.items())
     detail = tried or (f"{type(error).__name__}: {error}" if error is not None else "unknown error")
     return PoelError(f"MuJoCo cannot render headless here (MUJOCO_GL={backend}; {detail})", _HINT)
+
+
+def load_llvm_users_first() -> None:
+    """Import triton (torch's GPU compiler, bundled with CUDA builds of torch) before the first GL context.
+
+    Mesa's software renderer (llvmpipe, behind EGL and OSMesa here) and
+    triton each carry their own LLVM. Importing triton after a Mesa context
+    exists crashes the process (segmentation fault inside triton's import),
+    and torch imports triton lazily, e.g. when an optimiser is built. Loading
+    triton first avoids the clash; without triton installed this does nothing.
+    """
+    import importlib.util
+
+    if importlib.util.find_spec("triton") is None:
+        return
+    try:
+        import triton  # noqa: F401
+    except Exception:  # a broken triton is torch's problem, not the renderer's
+        pass
+

@@ -174,6 +174,7 @@ class MujocoSimulator:
             problem = gl.unusable()
             if problem is not None:
                 raise problem
+            gl.load_llvm_users_first()
             try:
                 self._renderers[key] = mujoco.Renderer(self.model, height=height, width=width)
             except PoelError:

@@ -69,3 +69,19 @@ def test_probe_reports_success_as_none(backend):
     from poel_sim_mujoco import gl
 
     assert gl.probe(backend) is None
+
+
+def test_torch_optimiser_after_rendering_does_not_crash():
+    """Mesa's LLVM and triton's LLVM in one process: rendering first, then torch importing triton."""
+    import subprocess
+    import sys
+
+    code = (
+        "from poel_core.registry import create\n"
+        "s = create('simulator', 'mujoco'); s.reset(); s.render()\n"
+        "import torch\n"
+        "torch.optim.Adam([torch.zeros(1, requires_grad=True)])\n"
+        "print('ok')\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0 and "ok" in res.stdout, f"rc={res.returncode}: {res.stderr[-2000:]}"
