@@ -1,5 +1,10 @@
 """The ``yolo`` detector: YOLOv9 trained in simulation, with 3D positions lifted from depth.
 
+Options: ``weights`` (default: the shipped checkpoint), ``conf`` (0.25),
+``imgsz`` and ``render_size`` (default: the training size), ``unique``
+(one detection per label), ``tray_search`` (see :mod:`.tray_search`),
+``threads`` (torch threads for inference, default 1).
+
 The scene camera is 64 x 64, where a cube is about 3 pixels wide. When the
 simulator is passed, the detector renders its own frame at ``render_size``
 (the resolution it was trained at) with depth, detects there, and reports
@@ -41,6 +46,7 @@ class YoloDetector:
         render_size: int | None = None,
         unique: bool = True,
         tray_search: bool = True,
+        threads: int = 1,
         scene: Scene | None = None,
         device: str = "cpu",
     ) -> None:
@@ -59,6 +65,7 @@ class YoloDetector:
         self.conf = float(conf)
         self.unique = unique
         self.tray_search = tray_search
+        self.threads = int(threads)
         self.scene = scene
         self.device = device
         self.names: dict[int, str] = dict(self.model.names)
@@ -75,7 +82,11 @@ class YoloDetector:
         """Boxes (N, 4) xyxy in pixels of ``rgb`` (H, W, 3), scores (N,), class ids (N,)."""
         import torch
 
-        threads = torch.get_num_threads()  # ultralytics' device setup sets it to cores - 1 for the process
+        # The caller's torch threads are put back afterwards (ultralytics' device setup would leave cores - 1 for
+        # the whole process). Inference itself uses ``self.threads``: on 2 shared cores a second thread waits
+        # for a busy core, and a 160 px frame took 1000 ms with 2 threads against 20 ms with 1.
+        threads = torch.get_num_threads()
+        torch.set_num_threads(self.threads)
         try:
             result = self.model.predict(
                 np.ascontiguousarray(rgb[..., ::-1]), imgsz=self.imgsz, conf=self.conf, device=self.device,

@@ -110,3 +110,18 @@ def test_finds_a_cube_inside_a_tray(detector, pybullet):
         assert np.linalg.norm(np.array(found[cube].position) - state.position(cube)) < 0.04
     off = YoloDetector(tray_search=False)
     assert off.tray_search is False
+
+
+@pytest.mark.parametrize("first", ["sim", "detector"])
+def test_mujoco_and_yolo_in_one_process(first):
+    """MuJoCo's EGL and triton's LLVM crash a process if triton loads second; either creation order works."""
+    make = {"sim": "s = create('simulator', 'mujoco'); s.reset(seed=0)", "detector": "d = create('detector', 'yolo')"}
+    then = make["detector" if first == "sim" else "sim"]
+    code = (
+        "from poel_core.registry import create\n"
+        f"{make[first]}\n{then}\n"
+        "print(sorted(x.label for x in d.detect(s.render(depth=True), simulator=s)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "red_cube" in out.stdout
