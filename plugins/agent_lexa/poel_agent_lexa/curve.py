@@ -21,6 +21,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", help="the learning run's directory")
     p.add_argument("--baseline", required=True, help="the baseline run's directory (e.g. the random agent)")
     p.add_argument("-o", "--output", required=True, help="output stem: writes STEM.png and STEM.json")
+    p.add_argument("--final-episodes", type=int, default=0,
+                   help="also evaluate both runs' latest checkpoints with this many episodes per goal")
     p.add_argument("--json", action="store_true", help="print the JSON")
 
 
@@ -84,6 +86,14 @@ def plot(run: dict[str, Any], base: dict[str, Any], out: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     learner, base = load_curve(Path(args.run)), load_curve(Path(args.baseline))
+    if args.final_episodes > 0:  # the last training evaluation has one episode per goal; this one has more
+        from poel_core.run import evaluate_run
+
+        for curve in (learner, base):
+            result = evaluate_run(curve["dir"], episodes=args.final_episodes)
+            curve["final_eval"] = {"episodes": args.final_episodes, "step": result["step"],
+                                   "goals": result["goals"], "categories": result["categories"]}
+            curve["final"] = {"step": result["step"], **result["categories"]}
     margins = {c: learner["final"].get(c, 0.0) - base["final"].get(c, 0.0) for c in CATEGORIES}
     stem = Path(args.output)
     png = plot(learner, base, stem.with_suffix(".png"))

@@ -156,3 +156,19 @@ def test_smoke_run_completes(sim, tmp_path):
     losses = [r["wm/loss"] for r in rows if "wm/loss" in r]
     assert losses and all(np.isfinite(losses))
     assert ckpt.load_latest(rd / "checkpoints")[1] == 60
+
+
+def test_learning_curve_command_writes_png_and_json(tmp_path):
+    from poel_core.run import RunOptions, run
+
+    for name, steps in (("a", 60), ("b", 40)):
+        run(RunOptions(sim="pybullet", agent="random", preset="smoke", steps=steps, logdir=str(tmp_path / name),
+                       progress=False, overrides=["run.eval_every=20"] if name == "a" else []))
+    out = subprocess.run([*POEL, "bench", "curve", str(tmp_path / "a"), "--baseline", str(tmp_path / "b"), "-o",
+                          str(tmp_path / "curve"), "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    payload = json.loads((tmp_path / "curve.json").read_text())
+    assert (tmp_path / "curve.png").stat().st_size > 10_000
+    assert [r["step"] for r in payload["run"]["evals"]] == [40, 60]  # evals start after the prefill
+    assert "--config smoke" in payload["run"]["command"] and "run.eval_every=20" in payload["run"]["command"]
+    assert set(payload["margin_over_baseline"]) == {"posture", "reaching", "pushing", "pick_place"}
