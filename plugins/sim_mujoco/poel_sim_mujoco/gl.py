@@ -102,11 +102,12 @@ def require(error: BaseException | None = None) -> PoelError:
 
 
 def load_llvm_users_first() -> None:
-    """Import triton (torch's GPU compiler, bundled with CUDA builds of torch) before the first GL context.
+    """Import triton (torch's GPU compiler, bundled with CUDA builds of torch) before mujoco loads Mesa.
 
     Mesa's software renderer (llvmpipe, behind EGL and OSMesa here) and
-    triton each carry their own LLVM. Importing triton after a Mesa context
-    exists crashes the process (segmentation fault inside triton's import),
+    triton each carry their own LLVM. Importing triton after Mesa is loaded
+    (OSMesa: when mujoco is imported; EGL: at the first context) crashes the
+    process (segmentation fault inside triton's import),
     and torch imports triton lazily, e.g. when an optimiser is built. Loading
     triton first avoids the clash; without triton installed this does nothing.
     """

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from . import gl
 
 gl.select()  # MUJOCO_GL must be set before mujoco is first imported
+gl.load_llvm_users_first()  # before mujoco loads OSMesa (at import) or EGL's Mesa (at the first context)
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -174,7 +175,6 @@ class MujocoSimulator:
             problem = gl.unusable()
             if problem is not None:
                 raise problem
-            gl.load_llvm_users_first()
             try:
                 self._renderers[key] = mujoco.Renderer(self.model, height=height, width=width)
             except PoelError:
