@@ -7,7 +7,6 @@ apart, and keeps scale changes small because the cubes are already small.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -101,5 +100,32 @@ def train(
     if ship_to is not None:
         ship_to = Path(ship_to)
         ship_to.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(best, ship_to)
+        ship(best, ship_to)
     return best
+
+
+_PATH_ARGS = ("model", "data", "project", "save_dir")
+
+
+def ship(checkpoint: str | Path, target: str | Path) -> Path:
+    """Copy a trained checkpoint for distribution, without this machine's paths or git state.
+
+    ultralytics stores the training arguments (dataset and output paths,
+    absolute) and the repository's git state in the checkpoint; a shipped
+    file keeps only the paths' last parts, so it names nothing a user's
+    clone does not have.
+    """
+    import torch
+
+    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)  # our own training output
+    arg_sets = [ckpt.get("train_args")] + [getattr(ckpt.get(k), "args", None) for k in ("model", "ema")]
+    for args in arg_sets:
+        if isinstance(args, dict):
+            for key in _PATH_ARGS:
+                if isinstance(args.get(key), str):
+                    args[key] = Path(args[key]).name
+    ckpt["git"] = None
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(ckpt, target)
+    return target
