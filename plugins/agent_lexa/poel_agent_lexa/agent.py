@@ -20,11 +20,11 @@ from torch import nn
 from poel_core.agent import EnvSpec, EpisodePlan
 from poel_core.errors import ConfigError
 from poel_core.reward import RewardContext
+from poel_core.statetree import to_numpy, to_torch
 
 from .achiever import Distance, cosine_reward
 from .behavior import ActorCritic
 from .rssm import RSSM, State
-from .tree import to_numpy, to_torch
 from .world_model import WorldModel
 
 OBS_KEYS = {"pixels": ("image",), "state": ("proprio", "objects")}

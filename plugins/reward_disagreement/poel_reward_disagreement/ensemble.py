@@ -116,12 +116,12 @@ class Disagreement(nn.Module):
         return {"disagreement/loss": loss.item(), "disagreement/grad_norm": norm.item()}
 
     def checkpoint(self) -> dict[str, Any]:
-        from .tree import to_numpy
+        from poel_core.statetree import to_numpy
 
         return {"model": to_numpy(self.state_dict()), "opt": to_numpy(self.opt.state_dict())}
 
     def restore(self, state: Mapping[str, Any]) -> None:
-        from .tree import to_torch
+        from poel_core.statetree import to_torch
 
         self.load_state_dict(to_torch(state["model"], self.device))
         self.opt.load_state_dict(to_torch(state["opt"], "cpu"))

@@ -5,9 +5,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
 import torch
 from torch import nn
+
+from poel_core.statetree import to_numpy, to_torch
 
 
 def mlp(inp: int, out: int, units: int, layers: int) -> nn.Sequential:
@@ -57,28 +58,9 @@ class ObjectHead(nn.Module):
         return float(norm)
 
     def checkpoint(self) -> dict[str, Any]:
-        return {"model": _to_numpy(self.state_dict()), "opt": _to_numpy(self.opt.state_dict())}
+        return {"model": to_numpy(self.state_dict()), "opt": to_numpy(self.opt.state_dict())}
 
     def restore(self, state: Mapping[str, Any]) -> None:
-        self.load_state_dict(_to_torch(state["model"], self.device))
-        self.opt.load_state_dict(_to_torch(state["opt"], "cpu"))
+        self.load_state_dict(to_torch(state["model"], self.device))
+        self.opt.load_state_dict(to_torch(state["opt"], "cpu"))
 
-
-def _to_numpy(obj: Any) -> Any:
-    if isinstance(obj, torch.Tensor):
-        return obj.detach().cpu().numpy().copy()
-    if isinstance(obj, dict):
-        return {k: _to_numpy(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_to_numpy(v) for v in obj]
-    return obj
-
-
-def _to_torch(obj: Any, device: str) -> Any:
-    if isinstance(obj, np.ndarray):
-        return torch.from_numpy(np.array(obj)).to(device)
-    if isinstance(obj, dict):
-        return {(int(k) if isinstance(k, str) and k.isdigit() else k): _to_torch(v, device) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_to_torch(v, device) for v in obj]
-    return obj

@@ -1,15 +1,19 @@
-"""Nested torch state <-> numpy, so checkpoints hold arrays and JSON, never pickles."""
+"""Nested torch state <-> numpy, so checkpoints hold arrays and JSON, never pickles.
+
+Shared by every torch-based plugin (agents, learned reward terms). torch is
+imported only inside :func:`to_torch`, so the core itself does not need it.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-import torch
 
 
 def to_numpy(obj: Any) -> Any:
-    if isinstance(obj, torch.Tensor):
+    """Tensors (anywhere in dicts/lists) -> numpy copies; everything else unchanged."""
+    if hasattr(obj, "detach") and hasattr(obj, "cpu"):
         return obj.detach().cpu().numpy().copy()
     if isinstance(obj, dict):
         return {k: to_numpy(v) for k, v in obj.items()}
@@ -19,6 +23,9 @@ def to_numpy(obj: Any) -> Any:
 
 
 def to_torch(obj: Any, device: str = "cpu") -> Any:
+    """Inverse of :func:`to_numpy`; digit-string keys (optimiser state ids after JSON) become ints."""
+    import torch
+
     if isinstance(obj, np.ndarray):
         return torch.from_numpy(np.array(obj)).to(device)
     if isinstance(obj, dict):
