@@ -27,8 +27,17 @@ def test_one_epoch_offline(tmp_path, pybullet, lend, monkeypatch):
     assert meta["split"]["train"] == 9
     ship = tmp_path / "shipped.pt"
     best = train(data, epochs=1, imgsz=64, batch=4, out=tmp_path / "runs", name="tiny", verbose=False, ship_to=ship)
-    assert best.exists() and ship.read_bytes() == best.read_bytes()
-    assert best.stat().st_size < 12e6  # optimizer state stripped: a few MB
+    assert best.exists() and ship.exists()
+    assert ship.stat().st_size < 12e6  # optimizer state stripped: a few MB
+    shipped = ship.read_bytes()
+    for machine_path in (str(tmp_path), str(data)):
+        assert machine_path.encode() not in shipped, f"shipped checkpoint names {machine_path}"
+    assert str(tmp_path).encode() in best.read_bytes()  # ultralytics' own file does: ship() removed them
+    import torch
+
+    weights = [torch.load(p, map_location="cpu", weights_only=False)["model"].state_dict() for p in (best, ship)]
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
     detector = YoloDetector(weights=ship)
     assert detector.imgsz == 64 and set(detector.names.values()) == set(meta["names"])
     pybullet.reset(seed=0)
