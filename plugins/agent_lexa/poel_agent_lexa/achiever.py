@@ -3,7 +3,8 @@
 Temporal distance: D(e_i, e_j) regresses (j - i) / H for pairs i <= j of one
 imagined rollout (embeddings from the embed head), plus a fraction of
 negative pairs from different rollouts labelled 1; the reward is
--D(embed_hat_t, goal_embedding). Cosine: cos(embed_hat_t, goal_embedding)
+-D(embed_hat_t, goal_embedding). Cosine: cos(embed_hat_t, goal_embedding);
+max_cosine: the same with both vectors divided by the larger norm (Director)
 (LEXA's cosine compares features; a goal given as one observation has no
 history for the GRU state, so here both variants compare embeddings).
 """
@@ -65,3 +66,20 @@ class Distance(nn.Module):
 def cosine_reward(embed: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     """cos(embed_t, goal): (H, N, E) x (N, E) -> (H, N)."""
     return F.cosine_similarity(embed, goal.expand_as(embed), dim=-1)
+
+
+def max_cosine_reward(embed: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+    """(embed_t / m) . (goal / m) with m = max(|embed_t|, |goal|): (H, N, E) x (N, E) -> (H, N).
+
+    Director's goal reward. Plain cosine is blind along the goal's own
+    direction: an embedding that is the goal scaled by 1.3 scores 1. Dividing
+    both by the larger norm keeps cosine's scale-free range (at most 1, equal
+    to 1 only at the goal) while a norm mismatch lowers the reward.
+    """
+    goal = goal.expand_as(embed)
+    m = torch.maximum(embed.norm(dim=-1), goal.norm(dim=-1)).clamp_min(1e-8)
+    return (embed * goal).sum(-1) / m.pow(2)
+
+
+#: Goal rewards computed from embeddings alone (``agent.achiever.reward``), besides ``temporal``.
+GOAL_REWARDS = {"cosine": cosine_reward, "max_cosine": max_cosine_reward}

@@ -22,7 +22,7 @@ from poel_core.errors import ConfigError
 from poel_core.reward import RewardContext
 from poel_core.statetree import to_numpy, to_torch
 
-from .achiever import Distance, cosine_reward
+from .achiever import GOAL_REWARDS, Distance
 from .behavior import ActorCritic
 from .rssm import RSSM, State
 from .world_model import WorldModel
@@ -57,8 +57,12 @@ class LexaAgent:
         self.weights = dict(cfg["explorer"]["rewards"])
         self.explorer = ActorCritic(feat, 0, a, cfg["explorer"]).to(self.device)
         self.goal_reward = cfg["achiever"]["reward"]
-        if self.goal_reward not in ("temporal", "cosine"):
-            raise ConfigError(f"agent.achiever.reward {self.goal_reward!r} is not valid", "use temporal or cosine")
+        if self.goal_reward not in ("temporal", "observation", *GOAL_REWARDS):
+            raise ConfigError(f"agent.achiever.reward {self.goal_reward!r} is not valid",
+                              f"choose one of: temporal, observation, {', '.join(GOAL_REWARDS)}")
+        if self.goal_reward == "observation" and spec.obs_mode != "state":
+            raise ConfigError("agent.achiever.reward 'observation' compares state vectors; this run sees pixels",
+                              "use temporal or cosine with env.obs_mode=pixels")
         self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"]).to(self.device)
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
         self.precision = cfg["precision"]
@@ -130,6 +134,13 @@ class LexaAgent:
             out[k] = t if t.dtype in (torch.uint8, torch.bool) else t.float()
         return out
 
+    def _goal_targets(self, batch: Mapping[str, torch.Tensor], pick: torch.Tensor | None,
+                      perm: torch.Tensor) -> torch.Tensor:
+        """The goal frames' decoder targets (N, D), in the order of the goal embeddings."""
+        target = self.wm.target(batch)
+        flat = target.reshape(-1, target.shape[-1])  # (B T, D)
+        return (flat if pick is None else flat[pick])[perm]
+
     def update(self, replay: Any, context: RewardContext | None = None) -> dict[str, float]:
         return self.update_on(self._batch(replay), context or RewardContext())
 
@@ -155,6 +166,8 @@ class LexaAgent:
             pick = torch.as_tensor(self.rng.choice(self.batch * self.length, starts, replace=False), device=self.device)
             start = {k: v[pick] for k, v in start.items()}
             embed = embed.reshape(-1, embed.shape[-1])[pick]
+        else:
+            pick = None
         term_modules = tuple(t for t in self.terms.values() if isinstance(t, nn.Module))
 
         def explore_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
@@ -168,17 +181,22 @@ class LexaAgent:
         flat_embed = embed.reshape(-1, embed.shape[-1])
         perm = torch.as_tensor(self.rng.permutation(flat_embed.shape[0]), device=self.device)
         goal = flat_embed[perm]  # (N, E): embeddings of other frames of the batch
+        goal_obs = self._goal_targets(batch, pick, perm) if self.goal_reward == "observation" else None
 
         def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
+            if goal_obs is not None:  # -|decoded state - goal state| / sqrt(D), in the decoder's units
+                decoded = self.wm.decoder(traj["feat"][1:])  # (H, N, D)
+                return -(decoded - goal_obs).norm(dim=-1) / goal_obs.shape[-1] ** 0.5
             embed_hat = self.wm.embed_head(traj["feat"][1:])  # (H, N, E)
-            if self.goal_reward == "cosine":
-                return cosine_reward(embed_hat, goal)
+            if self.goal_reward != "temporal":
+                return GOAL_REWARDS[self.goal_reward](embed_hat, goal)
             # the distance regresses [0, 1]; clamping keeps the actor from chasing its extrapolation
             return -self.distance(embed_hat, goal.expand_as(embed_hat)).clamp(0.0, 1.0)
 
         with self._autocast():
             ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,
-                                                 frozen_modules=(self.wm.embed_head, self.distance))
+                                                 frozen_modules=(self.wm.embed_head, self.wm.decoder,
+                                                                 self.distance))
         out |= {f"achiever/{k}": v for k, v in ach.items()}
         if self.goal_reward == "temporal":
             with torch.no_grad():

@@ -27,7 +27,8 @@ PAPER_AGENT: dict[str, Any] = {
               "lr": 3e-4, "eps": 1e-5, "clip": 100.0},
     "explorer": _AC | {"rewards": {"disagreement": 1.0},
                        "reward_options": {"disagreement": {"heads": 10, "units": 400, "layers": 4, "lr": 3e-4}}},
-    "achiever": _AC | {"reward": "temporal",  # temporal (-D(embed_hat, goal)) | cosine (cos(embed_hat, goal))
+    # reward: temporal (-D(embed_hat, goal)) | cosine | max_cosine (embeddings) | observation (state mode)
+    "achiever": _AC | {"reward": "temporal",
                        "distance": {"units": 128, "layers": 4, "lr": 8e-5, "pairs": 256, "negatives": 0.1,
                                     "clip": 100.0}},
 }
@@ -36,9 +37,12 @@ PAPER_AGENT: dict[str, Any] = {
 def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int, reward: str) -> dict[str, Any]:
     """A state-mode model for 2 shared CPU cores: 2-layer MLPs of ``units``, fewer heads and starts.
 
-    The cpu preset's achiever uses the cosine reward: it is dense from the first update, while the
-    temporal distance is learned from imagined rollouts and says "far" (1) for every goal more than a
-    horizon away until the achiever already reaches nearby goals, which takes longer than an hour here.
+    The cpu preset's achiever uses the observation reward: in ``state`` mode the decoded state is a
+    fixed, meaningful space, so -|decoded - goal| is dense from the first update and keeps its scale
+    while the world model trains. The temporal distance says "far" (1) for every goal more than a
+    horizon away until the achiever already reaches nearby goals, which takes longer than an hour
+    here; the embedding cosine is blind along the goal's direction and the achiever trained on it
+    drifts (a 0.25 rad elbow offset on every goal after an hour, measured on the 1-hour run).
     """
     ac = {"norm": True, "actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2,
           "actor_lr": lr, "value_lr": lr}
@@ -60,6 +64,6 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="cosine"))),
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="observation"))),
     "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0, reward="temporal"))),
 }

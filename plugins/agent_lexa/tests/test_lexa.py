@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 import torch
-from poel_agent_lexa.achiever import Distance
+from poel_agent_lexa.achiever import GOAL_REWARDS, Distance
 from poel_agent_lexa.agent import LexaAgent
 
 from poel_core.agent import EnvSpec
@@ -172,3 +172,30 @@ def test_learning_curve_command_writes_png_and_json(tmp_path):
     assert [r["step"] for r in payload["run"]["evals"]] == [40, 60]  # evals start after the prefill
     assert "--config smoke" in payload["run"]["command"] and "run.eval_every=20" in payload["run"]["command"]
     assert set(payload["margin_over_baseline"]) == {"posture", "reaching", "pushing", "pick_place"}
+
+
+@pytest.mark.parametrize("reward", sorted(GOAL_REWARDS))
+def test_each_embedding_goal_reward_trains_the_achiever(reward):
+    agent = smoke_agent(STATE, 0, f"agent.achiever.reward={reward}")
+    before = [p.detach().clone() for p in agent.achiever.actor.parameters()]
+    out = agent.update_on(state_batch(), RewardContext(object_names=NAMES))
+    assert np.isfinite(out["achiever/reward"]) and out["achiever/reward"] <= 1.0
+    assert any(not torch.equal(a, b) for a, b in zip(before, agent.achiever.actor.parameters(), strict=True))
+
+
+def test_observation_reward_is_a_negative_distance():
+    """The observation reward scores a decoded state by its distance to the goal's decoder target."""
+    agent = smoke_agent(STATE, 0, "agent.achiever.reward=observation")
+    for _ in range(3):
+        out = agent.update_on(state_batch(), RewardContext(object_names=NAMES))
+        assert np.isfinite(out["achiever/reward"]) and out["achiever/reward"] <= 0.0
+
+
+def test_observation_reward_refuses_pixels():
+    with pytest.raises(ConfigError, match="obs_mode=pixels"):
+        smoke_agent(PIXELS, 0, "agent.achiever.reward=observation")
+
+
+def test_unknown_goal_reward_names_the_choices():
+    with pytest.raises(ConfigError, match="temporal, observation, cosine, max_cosine"):
+        smoke_agent(STATE, 0, "agent.achiever.reward=euclid")
