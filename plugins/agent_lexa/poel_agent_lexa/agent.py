@@ -24,6 +24,7 @@ from poel_core.statetree import to_numpy, to_torch
 
 from .achiever import GOAL_REWARDS, Distance
 from .behavior import ActorCritic
+from .memory import keep_freed_memory
 from .rssm import RSSM, State
 from .world_model import WorldModel
 
@@ -44,6 +45,8 @@ class LexaAgent:
         self.device = torch.device(device)
         if self.device.type == "cpu":
             torch.set_num_threads(int(cfg["threads"]))
+            if cfg.get("keep_freed_memory", True):
+                keep_freed_memory()
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed + 104729)
         self.obs_keys = OBS_KEYS[spec.obs_mode]

@@ -50,6 +50,7 @@ def _set_naive(naive: bool, agent: Any) -> None:
 
     behavior.FREEZE = not naive
     nets.CHANNELS_LAST = not naive
+    nets.DECONV_AS_MATMUL = not naive
     for term in agent.terms.values():
         net = getattr(term, "net", None)
         if net is not None and hasattr(net, "naive"):
@@ -108,11 +109,14 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     from poel_core.run.config import resolve_config
 
     from .agent import LexaAgent
+    from .memory import keep_freed_memory
 
     overrides = list(args.set) + [f"replay.batch={args.batch}", f"replay.length={args.length}"]
     if args.precision:
         overrides.append(f"agent.precision={args.precision}")
     cfg = resolve_config("lexa", args.config, overrides)
+    keep_memory = bool(cfg["agent"].get("keep_freed_memory", True))
+    cfg["agent"]["keep_freed_memory"] = False  # applied below, after the naive reference ran without it
     mode = cfg["env"]["obs_mode"]
     obs = {"pixels": {"image": ((64, 64, 3), "uint8"), "proprio": ((8,), "float32")},
            "state": {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}}[mode]
@@ -150,7 +154,16 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                               "threads": torch.get_num_threads(),
                               "parameters": {"world_model": sum(p.numel() for p in agent.wm.parameters()),
                                              "total": _count(agent)}}
+    if args.compare:  # first, before the allocator is tuned: the naive reference is plain PyTorch
+        precision = agent.precision
+        agent.precision = "fp32"
+        _set_naive(True, agent)
+        naive = full()
+        result["naive_full_update_s"] = _median_time(full, args.repeats)
+        agent.precision = precision
+    result["keep_freed_memory"] = keep_memory and args.device == "cpu" and keep_freed_memory()
     _set_naive(False, agent)
+    agent.load_state_dict(state0)
     full()  # warm-up
     result["wm_update_s"] = _median_time(wm_only, args.repeats)
     agent.load_state_dict(state0)
@@ -158,15 +171,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     imagine()
     result["imagined_steps_per_s"] = imagine.steps / imagine.seconds  # type: ignore[attr-defined]
     if args.compare:
-        precision = agent.precision
         agent.precision = "fp32"
-        _set_naive(True, agent)
         agent.load_state_dict(state0)
-        naive = full()
-        result["naive_full_update_s"] = _median_time(full, args.repeats)
-        _set_naive(False, agent)
-        agent.load_state_dict(state0)
-        same = full()  # the fast path in fp32: the same arithmetic as the naive one
+        same = full()  # the fast path in fp32: the same function as the naive one
         agent.precision = precision
         agent.load_state_dict(state0)
         fast = full()

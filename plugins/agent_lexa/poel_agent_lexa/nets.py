@@ -8,6 +8,8 @@ from torch.nn import functional as F
 
 #: Conv layers run in channels-last memory format (oneDNN's fast path on CPU); False is the naive reference.
 CHANNELS_LAST = True
+#: The decoder's first transposed conv (1x1 input) runs as the matrix product it is; False: ConvTranspose2d.
+DECONV_AS_MATMUL = True
 
 
 def _layout(x: torch.Tensor) -> torch.Tensor:
@@ -59,13 +61,29 @@ class ConvDecoder(nn.Module):
 
     def forward(self, feat: torch.Tensor) -> torch.Tensor:
         lead = feat.shape[:-1]
-        x = self.fc(feat.reshape(-1, feat.shape[-1]))[:, :, None, None]  # (N, 1024, 1, 1)
-        x = _layout(x)
+        x = self.fc(feat.reshape(-1, feat.shape[-1]))  # (N, 1024)
         for i, deconv in enumerate(self.deconvs):
-            x = deconv(x)
+            x = self._first(x, deconv) if i == 0 else deconv(x)
             if i < len(self.deconvs) - 1:
                 x = F.elu(x)
         return x.permute(0, 2, 3, 1).reshape(*lead, 64, 64, 3)
+
+    @staticmethod
+    def _first(x: torch.Tensor, deconv: nn.ConvTranspose2d) -> torch.Tensor:
+        """The transposed conv of a 1x1 map: (N, C) -> (N, C', k, k).
+
+        out[n, c', i, j] = sum_c x[n, c] w[c, c', i, j] + b[c'].
+
+        On a 1x1 input every output pixel sees exactly one input pixel, so the
+        layer is one matrix product; oneDNN's transposed conv spends 10x longer
+        on it (forward and backward) than the GEMM does.
+        """
+        if not DECONV_AS_MATMUL:
+            return deconv(_layout(x[:, :, None, None]))
+        cin, cout, k, _ = deconv.weight.shape
+        y = F.linear(x, deconv.weight.reshape(cin, cout * k * k).t())  # (N, C' k k)
+        y = y.reshape(-1, cout, k, k) + deconv.bias[:, None, None]
+        return _layout(y)
 
 
 class Actor(nn.Module):

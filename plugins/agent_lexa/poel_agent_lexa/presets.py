@@ -19,6 +19,7 @@ _AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1
 PAPER_AGENT: dict[str, Any] = {
     "threads": 2,
     "precision": "fp32",  # fp32 | bf16 (autocast)
+    "keep_freed_memory": True,  # on CPU, glibc reuses freed blocks instead of unmapping them (memory.py)
     "achieve_every": 2,  # every 2nd training episode is an achiever episode
     "imag_starts": 0,  # imagine from this many posterior states of the batch (0: all B x T, as LEXA)
     "model": {"stoch": 50, "deter": 200, "hidden": 200, "cnn_depth": 32, "embed": 1024, "units": 400, "layers": 4,
