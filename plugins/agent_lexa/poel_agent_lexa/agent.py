@@ -31,6 +31,21 @@ from .world_model import WorldModel
 OBS_KEYS = {"pixels": ("image",), "state": ("proprio", "objects")}
 
 
+def resolve_precision(name: str, device: torch.device) -> str:
+    """``fp32``, ``bf16`` or ``auto``: bf16 autocast where the hardware computes bf16 natively, else fp32.
+
+    On a CPU without AVX512-BF16/AMX, bf16 is emulated and slower than fp32;
+    LEXA itself trained in mixed precision on GPUs.
+    """
+    if name in ("fp32", "bf16"):
+        return name
+    if name != "auto":
+        raise ConfigError(f"agent.precision {name!r} is not valid", "choose one of: auto, fp32, bf16")
+    if device.type == "cuda":
+        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+    return "bf16" if device.type == "cpu" and torch.ops.mkldnn._is_mkldnn_bf16_supported() else "fp32"
+
+
 class LexaAgent:
     """The ``lexa`` agent (see :class:`poel_core.agent.Agent`)."""
 
@@ -68,7 +83,7 @@ class LexaAgent:
                               "use temporal or cosine with env.obs_mode=pixels")
         self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"]).to(self.device)
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
-        self.precision = cfg["precision"]
+        self.precision = resolve_precision(cfg["precision"], self.device)
         self.updates = 0
 
     # ------------------------------------------------------------------ construction

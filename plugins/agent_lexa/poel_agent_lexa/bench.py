@@ -30,7 +30,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--length", type=int, default=50, help="sequence length T (default: 50)")
     p.add_argument("--repeats", type=int, default=3, help="timed updates per measurement (default: 3)")
     p.add_argument("--compare", action="store_true", help="also time the naive reference and check equal losses")
-    p.add_argument("--precision", default=None, help="fp32 or bf16 (default: the preset's)")
+    p.add_argument("--precision", default=None, help="auto, fp32 or bf16 (default: the preset's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--json", action="store_true")
@@ -150,7 +150,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
             imagine.steps = start["deter"].shape[0] * agent.explorer.horizon  # type: ignore[attr-defined]
 
     result: dict[str, Any] = {"config": args.config, "obs_mode": mode, "batch": [args.batch, args.length],
-                              "device": args.device, "precision": cfg["agent"]["precision"],
+                              "device": args.device, "precision": agent.precision,
                               "threads": torch.get_num_threads(),
                               "parameters": {"world_model": sum(p.numel() for p in agent.wm.parameters()),
                                              "total": _count(agent)}}

@@ -18,7 +18,7 @@ _AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1
 
 PAPER_AGENT: dict[str, Any] = {
     "threads": 2,
-    "precision": "fp32",  # fp32 | bf16 (autocast)
+    "precision": "auto",  # auto (bf16 where the hardware has it) | fp32 | bf16 (autocast)
     "keep_freed_memory": True,  # on CPU, glibc reuses freed blocks instead of unmapping them (memory.py)
     "achieve_every": 2,  # every 2nd training episode is an achiever episode
     "imag_starts": 0,  # imagine from this many posterior states of the batch (0: all B x T, as LEXA)
@@ -48,6 +48,7 @@ def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: 
     ac = {"norm": True, "actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2,
           "actor_lr": lr, "value_lr": lr}
     return {
+        "precision": "fp32",  # small MLPs on states: bf16 would add rounding and save little
         "threads": threads,  # one thread: a loaded 2-core machine loses more to thread contention than it gains
         "imag_starts": starts,
         "model": {"stoch": stoch, "deter": units, "hidden": units, "embed": units, "units": units, "layers": 2,

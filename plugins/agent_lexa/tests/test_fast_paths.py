@@ -53,3 +53,16 @@ def test_bench_agent_reports_equal_losses_and_every_figure():
                 "peak_memory_mb", "replay_bytes_per_step"):
         assert result[key] > 0, key
     assert result["speedup"] == pytest.approx(result["naive_full_update_s"] / result["full_update_s"])
+
+
+def test_precision_auto_follows_the_hardware_and_bad_names_fail():
+    from poel_agent_lexa.agent import resolve_precision
+
+    from poel_core.errors import ConfigError
+
+    cpu = torch.device("cpu")
+    native = torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    assert resolve_precision("auto", cpu) == ("bf16" if native else "fp32")
+    assert resolve_precision("fp32", cpu) == "fp32" and resolve_precision("bf16", cpu) == "bf16"
+    with pytest.raises(ConfigError, match="auto, fp32, bf16"):
+        resolve_precision("fp16", cpu)
