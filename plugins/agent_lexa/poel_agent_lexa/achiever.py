@@ -81,5 +81,15 @@ def max_cosine_reward(embed: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     return (embed * goal).sum(-1) / m.pow(2)
 
 
+def observation_reward(decoded: torch.Tensor, goal_obs: torch.Tensor) -> torch.Tensor:
+    """-|decoded_t - goal| / sqrt(D), in the decoder's units: (H, N, D) x (N, D) -> (H, N).
+
+    For ``state`` observations, whose decoded space is fixed and meaningful:
+    the reward keeps its scale while the world model trains, and does not
+    saturate near the goal as cosine does.
+    """
+    return -(decoded - goal_obs).norm(dim=-1) / goal_obs.shape[-1] ** 0.5
+
+
 #: Goal rewards computed from embeddings alone (``agent.achiever.reward``), besides ``temporal``.
 GOAL_REWARDS = {"cosine": cosine_reward, "max_cosine": max_cosine_reward}

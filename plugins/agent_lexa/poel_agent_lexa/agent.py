@@ -22,7 +22,7 @@ from poel_core.errors import ConfigError
 from poel_core.reward import RewardContext
 from poel_core.statetree import to_numpy, to_torch
 
-from .achiever import GOAL_REWARDS, Distance
+from .achiever import GOAL_REWARDS, Distance, observation_reward
 from .behavior import ActorCritic
 from .memory import keep_freed_memory
 from .rssm import RSSM, State
@@ -202,9 +202,8 @@ class LexaAgent:
         goal_obs = self._goal_targets(batch, pick, perm) if self.goal_reward == "observation" else None
 
         def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
-            if goal_obs is not None:  # -|decoded state - goal state| / sqrt(D), in the decoder's units
-                decoded = self.wm.decoder(traj["feat"][1:])  # (H, N, D)
-                return -(decoded - goal_obs).norm(dim=-1) / goal_obs.shape[-1] ** 0.5
+            if goal_obs is not None:
+                return observation_reward(self.wm.decoder(traj["feat"][1:]), goal_obs)  # decoded (H, N, D)
             embed_hat = self.wm.embed_head(traj["feat"][1:])  # (H, N, E)
             if self.goal_reward != "temporal":
                 return GOAL_REWARDS[self.goal_reward](embed_hat, goal)

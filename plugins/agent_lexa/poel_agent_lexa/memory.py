@@ -22,7 +22,7 @@ _M_MMAP_THRESHOLD = -3
 _applied = False
 
 
-def keep_freed_memory(mmap_threshold: int = 1 << 30, trim_threshold: int = 1 << 36) -> bool:
+def keep_freed_memory(mmap_threshold: int = 1 << 30, trim_threshold: int = 2**31 - 1) -> bool:
     """Tune glibc's allocator once per process; False where there is no glibc (macOS, musl, Windows)."""
     global _applied
     if _applied:
@@ -35,7 +35,7 @@ def keep_freed_memory(mmap_threshold: int = 1 << 30, trim_threshold: int = 1 << 
     except (OSError, AttributeError):
         return False
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    ok = mallopt(_M_MMAP_THRESHOLD, min(mmap_threshold, 2**31 - 1)) == 1
-    ok = ok and mallopt(_M_TRIM_THRESHOLD, min(trim_threshold, 2**31 - 1)) == 1
+    ok = mallopt(_M_MMAP_THRESHOLD, mmap_threshold) == 1  # both are C ints: at most 2**31 - 1
+    ok = ok and mallopt(_M_TRIM_THRESHOLD, trim_threshold) == 1
     _applied = ok
     return ok

@@ -1,11 +1,11 @@
-"""Finding cubes inside detected trays by their colour, for the one case YOLO misses.
+"""Finding cubes inside detected trays by their colour, the case YOLO learns last.
 
-The shipped network detects trays and cubes on the table, lifted, stacked or
-held, but not cubes lying inside a tray: a cube's box nests in the tray's,
-and ultralytics' task-aligned assignment leaves the network predicting the
-tray there (measured: 0 of 42 held-out cubes in trays after 4 epochs, and
-still 0 after 3 more with the smaller-box assignment of :mod:`.assigner`).
-The trays themselves are found reliably, and a tray's inside is plain
+A cube's box nests in the tray's, and ultralytics' task-aligned assignment
+left early networks predicting the tray there (measured: 0 of 42 held-out
+cubes in trays after 4 epochs, still 0 after 3 more with the smaller-box
+assignment of :mod:`.assigner`). The shipped checkpoint, trained longer,
+finds them itself (cube mAP50 0.95-0.98 with the search off), so the search
+now only adds the few it misses. The trays are found reliably, and a tray's inside is plain
 grey or brown, so the cubes YOLO did not report (or reported with a tray's
 box) are looked for inside each detected tray box by their chromaticity, the
 same colour test the 3D lifting uses. ``YoloDetector(tray_search=False)`` turns this off; ``poel detector
