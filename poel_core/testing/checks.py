@@ -73,7 +73,35 @@ def check_simulator(sim: Any, capabilities: Collection[str] = ()) -> None:
     check_control_moves_arm(sim)
     if "set_state" in capabilities:
         check_set_state_roundtrip(sim)
+    check_gymnasium_env(sim)
     assert len(scene.cubes) == 3
+
+
+def check_gymnasium_env(sim: Any) -> None:
+    """``poel/Tabletop-v0`` on this simulator passes gymnasium's own checker in both obs modes.
+
+    The environment wraps the given instance, so the kit checks the backend a
+    user will train on (observation spaces, dtypes, seeding, render) without
+    building a second copy; the caller keeps ownership and closes it.
+    """
+    from gymnasium.utils.env_checker import check_env
+    from gymnasium.utils.passive_env_checker import env_render_passive_checker
+
+    from ..env import TabletopEnv
+
+    cam = sim.scene.camera
+    for obs_mode in ("pixels", "state"):
+        env = TabletopEnv(sim, obs_mode=obs_mode, render_mode="rgb_array")
+        check_env(env, skip_render_check=True)  # its render check would build a second env by name
+        env_render_passive_checker(env)
+        obs, _ = env.reset(seed=0)
+        assert obs in env.observation_space, f"{obs_mode}: reset's observation is outside observation_space"
+        if obs_mode == "pixels":
+            assert obs["image"].shape == (cam.height, cam.width, 3) and obs["image"].dtype == np.uint8, (
+                f"pixels: image must be ({cam.height}, {cam.width}, 3) uint8, got "
+                f"{obs['image'].shape} {obs['image'].dtype}")
+        image = env.render()
+        assert image.shape == (cam.height, cam.width, 3), f"render() gave {image.shape}"
 
 
 def check_reset_matches_scene(sim: Any, tol: float = 0.005) -> None:

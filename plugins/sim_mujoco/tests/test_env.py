@@ -1,11 +1,9 @@
-"""poel/Tabletop-v0 on MuJoCo: gymnasium's checker, ground truth in info, starts, and the scripted goals."""
+"""poel/Tabletop-v0 on MuJoCo: ground truth in info, starts, scripted goals (the kit runs check_env)."""
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
 from poel_core import thresholds as T
@@ -21,18 +19,6 @@ def env():
     e = TabletopEnv("mujoco", obs_mode="state")
     yield e
     e.close()
-
-
-@pytest.mark.parametrize("obs_mode", ["pixels", "state"])
-def test_check_env(obs_mode):
-    e = gym.make("poel/Tabletop-v0", sim="mujoco", obs_mode=obs_mode, render_mode="rgb_array")
-    try:
-        check_env(e.unwrapped)
-        obs, _ = e.reset(seed=0)
-        assert obs in e.observation_space
-        assert e.render().shape == (64, 64, 3)
-    finally:
-        e.close()
 
 
 def test_info_carries_ground_truth(env):

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
 from poel_core import success
@@ -21,22 +19,6 @@ def env():
     e = TabletopEnv("pybullet", obs_mode="state")
     yield e
     e.close()
-
-
-@pytest.mark.parametrize("obs_mode", ["pixels", "state"])
-def test_check_env(obs_mode):
-    e = gym.make("poel/Tabletop-v0", sim="pybullet", obs_mode=obs_mode, render_mode="rgb_array")
-    try:
-        check_env(e.unwrapped)
-        obs, info = e.reset(seed=0)
-        if obs_mode == "pixels":
-            assert obs["image"].shape == (64, 64, 3) and obs["image"].dtype == np.uint8
-        else:
-            assert obs["objects"].shape == (3, 7) and obs["objects"].dtype == np.float32
-        assert obs["proprio"].shape == (8,) and obs["proprio"].dtype == np.float32
-        assert e.render().shape == (64, 64, 3)
-    finally:
-        e.close()
 
 
 def test_info_carries_ground_truth(env):
