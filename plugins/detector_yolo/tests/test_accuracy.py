@@ -1,7 +1,7 @@
 """The shipped checkpoint meets the issue's accuracy targets on held-out scenes of both simulators.
 
-Slow (about two minutes per simulator on two CPU cores): ``make test-slow``.
-The same numbers come from ``poel detector eval --sim pybullet,mujoco -n 200``.
+About 7 s per simulator on two CPU cores, so it runs with the fast tests. The
+same numbers come from ``poel detector eval --sim pybullet,mujoco -n 200``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ def detector():
     return create("detector", "yolo")
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("sim_name", ["pybullet", "mujoco"])
 def test_shipped_checkpoint_meets_the_targets(detector, sim_name):
     sim = create("simulator", sim_name)
