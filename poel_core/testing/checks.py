@@ -92,14 +92,10 @@ def check_gymnasium_env(sim: Any) -> None:
     cam = sim.scene.camera
     for obs_mode in ("pixels", "state"):
         env = TabletopEnv(sim, obs_mode=obs_mode, render_mode="rgb_array")
-        check_env(env, skip_render_check=True)  # its render check would build a second env by name
+        # check_env holds reset's and step's observations to observation_space, which the env builds
+        # from the scene's camera; its render check would build a second env by name, so it is skipped
+        check_env(env, skip_render_check=True)
         env_render_passive_checker(env)
-        obs, _ = env.reset(seed=0)
-        assert obs in env.observation_space, f"{obs_mode}: reset's observation is outside observation_space"
-        if obs_mode == "pixels":
-            assert obs["image"].shape == (cam.height, cam.width, 3) and obs["image"].dtype == np.uint8, (
-                f"pixels: image must be ({cam.height}, {cam.width}, 3) uint8, got "
-                f"{obs['image'].shape} {obs['image'].dtype}")
         image = env.render()
         assert image.shape == (cam.height, cam.width, 3), f"render() gave {image.shape}"
 

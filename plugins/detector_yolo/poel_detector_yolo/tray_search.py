@@ -3,13 +3,14 @@
 A cube's box nests in the tray's, and ultralytics' task-aligned assignment
 left early networks predicting the tray there (measured: 0 of 42 held-out
 cubes in trays after 4 epochs, still 0 after 3 more with the smaller-box
-assignment of :mod:`.assigner`). The shipped checkpoint, trained longer,
-finds them itself (cube mAP50 0.96-0.99 with the search off), so the search
-now only adds the few it misses. The trays are found reliably, and a tray's inside is plain
-grey or brown, so the cubes YOLO did not report (or reported with a tray's
-box) are looked for inside each detected tray box by their chromaticity, the
-same colour test the 3D lifting uses. ``YoloDetector(tray_search=False)`` turns this off; ``poel detector
-eval`` reports both.
+assignment of :mod:`.assigner`). The shipped checkpoint, trained longer, finds
+them itself (cube mAP50 0.96-0.99 with the search off), so the search now only
+adds the few it misses. The trays are found reliably, and a tray's inside is
+plain grey or brown, so the cubes YOLO did not report (or reported with a
+tray's box) are looked for inside each detected tray box by their
+chromaticity, the same colour test the 3D lifting uses.
+``YoloDetector(tray_search=False)`` turns this off; ``poel detector eval``
+reports both.
 """
 
 from __future__ import annotations
