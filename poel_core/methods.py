@@ -5,13 +5,20 @@ terms the explorer sums, and where episodes start. Everything else (world
 model, achiever, schedule) is shared, so differences in results come from
 those choices alone.
 
-==========  =====================================================  ==============
-method      explorer reward (equal weights)                          episode start
-==========  =====================================================  ==============
-``lexa``    disagreement                                             home
-``alan``    disagreement + env_change                                near_detected
-``poel``    disagreement + purpose_proximity + purpose_lifting       near_relevant
-==========  =====================================================  ==============
+=====================  =====================================================  ==============
+method                 explorer reward (equal weights)                          episode start
+=====================  =====================================================  ==============
+``lexa``               disagreement                                             home
+``alan``               disagreement + env_change                                near_detected
+``poel``               disagreement + purpose_proximity + purpose_lifting       near_relevant
+``poel_rewards_only``  disagreement + purpose_proximity + purpose_lifting       home
+``poel_starts_only``   disagreement                                             near_relevant
+=====================  =====================================================  ==============
+
+The last two are POEL's ablations: each keeps one of POEL's two changes to
+LEXA and drops the other, so a gain of ``poel`` over ``lexa`` can be
+attributed to the rewards, the starts, or both. Both need a purpose (the
+rewards to pick their objects, the starts to pick where episodes begin).
 """
 
 from __future__ import annotations
@@ -44,6 +51,11 @@ METHODS: dict[str, Method] = {
                    "ALAN*: disagreement + environment change, episodes near any detected object"),
     "poel": Method("poel", {"disagreement": 1.0, "purpose_proximity": 1.0, "purpose_lifting": 1.0},
                    "near_relevant", True, "POEL: disagreement + proximity + lifting, episodes near relevant objects"),
+    "poel_rewards_only": Method("poel_rewards_only",
+                                {"disagreement": 1.0, "purpose_proximity": 1.0, "purpose_lifting": 1.0}, "home", True,
+                                "POEL ablation: POEL's three reward terms, episodes from home (LEXA's start)"),
+    "poel_starts_only": Method("poel_starts_only", {"disagreement": 1.0}, "near_relevant", True,
+                               "POEL ablation: LEXA's disagreement reward, episodes near relevant objects"),
 }
 
 #: Reward-head options sized from the world model (a head as wide as its features' MLPs).

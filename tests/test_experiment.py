@@ -21,6 +21,20 @@ def test_paper_grid_shape():
     assert len({r.spec.logdir for r in runs}) == len(runs)
 
 
+def test_ablations_only_when_asked():
+    default = {r.label for r in paper_grid("/tmp/x")}
+    assert not any("only" in label for label in default)
+    with_ablations = paper_grid("/tmp/x", ablations=True)
+    labels = [r.label for r in with_ablations]
+    assert labels.count("poel-blue-rewards-only") == 3 and labels.count("poel-blue-starts-only") == 3
+    methods = {r.label: r.spec.method for r in with_ablations}
+    assert methods["poel-blue-rewards-only"] == "poel_rewards_only"
+    assert methods["poel-blue-starts-only"] == "poel_starts_only"
+    picked = paper_grid("/tmp/x", only=["poel-blue-starts-only"], seeds=2)
+    assert [(r.label, r.spec.seed) for r in picked] == [("poel-blue-starts-only", 0), ("poel-blue-starts-only", 1)]
+    assert "blue" in picked[0].spec.purpose
+
+
 def test_unknown_entry():
     from poel_core.errors import ConfigError
 

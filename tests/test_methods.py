@@ -20,6 +20,8 @@ CUBES = ("red_cube", "green_cube", "blue_cube")
         ("lexa", {"disagreement"}, "home"),
         ("alan", {"disagreement", "env_change"}, "near_detected"),
         ("poel", {"disagreement", "purpose_proximity", "purpose_lifting"}, "near_relevant"),
+        ("poel_rewards_only", {"disagreement", "purpose_proximity", "purpose_lifting"}, "home"),
+        ("poel_starts_only", {"disagreement"}, "near_relevant"),
     ],
 )
 def test_method_presets_assemble_terms_and_starts(method, terms, init):
@@ -41,8 +43,36 @@ def test_unknown_method():
 
 
 def test_every_method_is_documented():
-    assert set(METHODS) == {"lexa", "alan", "poel"}
+    import poel_core.methods as methods
+
+    assert set(METHODS) == {"lexa", "alan", "poel", "poel_rewards_only", "poel_starts_only"}
     assert all(m.description for m in METHODS.values())
+    assert all(f"``{name}``" in methods.__doc__ for name in METHODS)  # the module's method table
+
+
+def test_ablations_keep_one_of_poels_changes_each():
+    poel, lexa = METHODS["poel"], METHODS["lexa"]
+    rewards_only, starts_only = METHODS["poel_rewards_only"], METHODS["poel_starts_only"]
+    assert (rewards_only.rewards, rewards_only.init) == (poel.rewards, lexa.init)
+    assert (starts_only.rewards, starts_only.init) == (lexa.rewards, poel.init)
+    assert rewards_only.purpose and starts_only.purpose  # both select objects from a purpose
+
+
+@pytest.mark.parametrize("method", ["poel_rewards_only", "poel_starts_only"])
+def test_ablations_need_a_purpose(tmp_path, method):
+    spec = LaunchSpec(sim="pybullet", agent="random", preset="smoke", method=method, logdir=str(tmp_path / "r"))
+    with pytest.raises(ConfigError, match="needs a purpose"):
+        launch(spec, log=lambda s: None)
+
+
+def test_rewards_only_run_keeps_the_purpose_but_starts_from_home(tmp_path):
+    spec = LaunchSpec(sim="pybullet", agent="lexa", preset="smoke", method="poel_rewards_only", steps=40,
+                      purpose="learn to manipulate blue objects", logdir=str(tmp_path / "run"), progress=False)
+    launch(spec, log=lambda s: None)
+    cfg = json.loads((tmp_path / "run" / "run.json").read_text())["config"]
+    assert cfg["method"]["name"] == "poel_rewards_only" and cfg["method"]["relevant"] == ["blue_cube"]
+    assert cfg["env"]["init"] == "home"
+    assert set(cfg["agent"]["explorer"]["rewards"]) == {"disagreement", "purpose_proximity", "purpose_lifting"}
 
 
 def _info(t, ee, objects, lifted=()):

@@ -29,7 +29,10 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=None, help="env steps per run (default: the preset's)")
     p.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3)")
     p.add_argument("--lexa-seeds", type=int, default=9, help="seeds for LEXA (default: 9)")
-    p.add_argument("--only", default="", help="comma-separated entries: poel-blue, poel-green, alan, lexa")
+    p.add_argument("--only", default="", help="comma-separated entries: poel-blue, poel-green, alan, lexa, "
+                   "poel-blue-rewards-only, poel-blue-starts-only")
+    p.add_argument("--ablations", action="store_true",
+                   help="also run POEL's ablations (poel-blue-rewards-only, poel-blue-starts-only)")
     p.add_argument("--detector", default="oracle")
     p.add_argument("--interpreter", default="rule")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
@@ -56,7 +59,8 @@ def _experiment(args: argparse.Namespace) -> int:
     only = [o.strip() for o in args.only.split(",") if o.strip()]
     runs = GRIDS[args.grid](root, sim=args.sim, preset=args.config, steps=args.steps, seeds=args.seeds,
                             lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
-                            interpreter=args.interpreter, agent=args.agent, device=args.device)
+                            interpreter=args.interpreter, agent=args.agent, device=args.device,
+                            ablations=args.ablations)
     if args.dry_run:
         print(output.table(["label", "seed", "run directory", "status"],
                            [[r.label, r.spec.seed, r.spec.logdir, "complete" if is_complete(r) else "to run"]

@@ -30,7 +30,8 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the final evaluation as JSON")
     p.add_argument("--method", choices=None, default=None,
-                   help="lexa | alan | poel: the explorer's reward terms and episode start together")
+                   help="lexa | alan | poel | poel_rewards_only | poel_starts_only: the explorer's reward "
+                   "terms and episode start together")
     p.add_argument("--purpose", default="", help='the purpose, e.g. "learn to manipulate blue objects"')
     p.add_argument("--purpose-audio", default="", help="a WAV file with the spoken purpose (speech plugin)")
     p.add_argument("--speech", default="sphinx", help="speech backend for --purpose-audio (default: sphinx)")

@@ -2,9 +2,12 @@
 
 Grid ``paper``: POEL with "learn to manipulate blue objects", POEL with
 "... green objects", ALAN* and LEXA, ``seeds`` seeds each and
-``lexa_seeds`` for LEXA (the paper's 3 and 9). Every entry is a
-:class:`poel_core.launch.LaunchSpec`, so a grid run and a hand-started
-``poel run`` with the same names write the same run directory.
+``lexa_seeds`` for LEXA (the paper's 3 and 9). Two ablations of POEL-blue,
+``poel-blue-rewards-only`` and ``poel-blue-starts-only`` (``seeds`` seeds
+each), are part of the grid but run only when asked for (``ablations=True``
+or by name in ``only``), so the paper's comparison stays the default.
+Every entry is a :class:`poel_core.launch.LaunchSpec`, so a grid run and a
+hand-started ``poel run`` with the same names write the same run directory.
 """
 
 from __future__ import annotations
@@ -37,19 +40,31 @@ ENTRIES: dict[str, dict[str, Any]] = {
     "lexa": {"method": "lexa", "purpose": ""},
 }
 
+#: Entries that run only when asked for (``--ablations``, or named in ``--only``).
+ABLATIONS: dict[str, dict[str, Any]] = {
+    "poel-blue-rewards-only": {"method": "poel_rewards_only", "purpose": "learn to manipulate blue objects"},
+    "poel-blue-starts-only": {"method": "poel_starts_only", "purpose": "learn to manipulate blue objects"},
+}
+
 
 def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int | None = None,
                seeds: int = 3, lexa_seeds: int = 9, only: Sequence[str] = (), overrides: Sequence[str] = (),
                detector: str = "oracle", interpreter: str = "rule", agent: str = "lexa",
-               device: str = "cpu") -> list[GridRun]:
-    """The runs of the paper's comparison under ``root``."""
-    unknown = [o for o in only if o not in ENTRIES]
+               device: str = "cpu", ablations: bool = False) -> list[GridRun]:
+    """The runs of the paper's comparison under ``root``.
+
+    ``only`` picks entries by label (ablations included), otherwise every
+    main entry runs; ``ablations`` adds both ablations to either selection.
+    """
+    known = ENTRIES | ABLATIONS
+    unknown = [o for o in only if o not in known]
     if unknown:
-        raise ConfigError(f"unknown grid entries {unknown}", f"choose from: {', '.join(ENTRIES)}")
+        raise ConfigError(f"unknown grid entries {unknown}", f"choose from: {', '.join(known)}")
+    chosen = [label for label in known if (label in only if only else label in ENTRIES)
+              or (ablations and label in ABLATIONS)]
     runs = []
-    for label, entry in ENTRIES.items():
-        if only and label not in only:
-            continue
+    for label in chosen:
+        entry = known[label]
         for seed in range(lexa_seeds if label == "lexa" else seeds):
             spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
                               purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
