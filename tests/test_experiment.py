@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -48,24 +49,27 @@ def test_mean_se():
 
 
 def test_two_run_grid_on_local_ray(tmp_path, capsys):
-    root = tmp_path / "grid"
+    root, exp = tmp_path / "grid", tmp_path / "docs" / "grid"
     args = ["experiment", "--grid", "paper", "--only", "poel-blue,lexa", "--seeds", "1", "--lexa-seeds", "1",
             "--config", "smoke", "--steps", "40", "--root", str(root), "--parallel", "2", "--threads", "1",
             "--json"]
-    assert main(args) == 0
+    assert main([*args, "--export", str(exp)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [r["status"] for r in out["runs"]] == ["done", "done"]
+    assert [Path(r["exported"]).name for r in out["runs"]] == ["poel-blue-s0", "lexa-s0"]  # exported as they finished
     for name in ("results.md", "results.csv", "results.json", "figure2.png", "focus.png"):
-        assert (root / name).stat().st_size > 0, name
-    table = json.loads((root / "results.json").read_text())
+        assert (exp / name).stat().st_size > 0, name
+    table = json.loads((exp / "results.json").read_text())
     assert {row["method"] for row in table} == {"poel [blue_cube]", "lexa"}
     assert all(row["steps"] == 40 for row in table)
-    purpose = json.loads((root / "poel-blue-s0" / "purpose.json").read_text())
+    purpose = json.loads((exp / "poel-blue-s0" / "purpose.json").read_text())
     assert purpose["interpretation"]["relevant"] == ["blue_cube"]
+    assert (root / "lexa-s0" / "replay").is_dir() and not (exp / "lexa-s0" / "replay").exists()
 
     assert main(args) == 0  # a second call skips the complete runs
     again = json.loads(capsys.readouterr().out)
     assert [r["status"] for r in again["runs"]] == ["complete (skipped)"] * 2
+    assert (root / "results.json").exists()  # without --export, the tables go to the root
 
     fig = tmp_path / "fig.png"
     assert main(["plot", str(root / "poel-blue-s0"), str(root / "lexa-s0"), "-o", str(fig), "--focus",

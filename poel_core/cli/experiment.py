@@ -1,14 +1,28 @@
-"""``poel experiment`` (a grid of runs on Ray) and ``poel plot`` (figures and tables from run directories)."""
+"""``poel experiment`` (a grid of runs on Ray), ``poel plot`` (figures and tables from run directories)
+and ``poel export`` (a run's results, without replay or checkpoints, as files to commit).
+
+A grid finished across several sessions: give the same ``--export DIR``
+(e.g. ``docs/results/<grid-name>``) on every ``poel experiment`` call. A run
+whose export holds an evaluation at its final step is skipped; a run whose
+live directory (under ``--root``) holds a checkpoint is resumed; each run
+that finishes is exported to ``DIR/<run name>`` at once, and the tables and
+figures are written to ``DIR`` from the exported results. Commit ``DIR``.
+A run cut short without a live checkpoint (a fresh clone) starts again.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
 from ..registry import Command
 from . import output
+
+if TYPE_CHECKING:
+    from ..experiment.grid import GridRun
 
 
 def commands() -> list[Command]:
@@ -17,6 +31,8 @@ def commands() -> list[Command]:
                 _exp_args, _experiment, "core"),
         Command("plot", "Figure-2 style success curves, a focus plot and a results table from run directories",
                 _plot_args, _plot, "core"),
+        Command("export", "copy runs' results (run.json, purpose, evaluations, downsampled metrics) to a directory",
+                _export_args, _export, "core"),
     ]
 
 
@@ -40,13 +56,18 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
     p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
     p.add_argument("--device", default="cpu", help="cpu or cuda, for every run (default: cpu)")
+    p.add_argument("--export", default=None, metavar="DIR",
+                   help="results directory to commit, e.g. docs/results/<grid-name>: runs complete there are "
+                   "skipped, finished runs are exported there, tables and figures are written there; "
+                   "give the same DIR on every call")
     p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
 def _experiment(args: argparse.Namespace) -> int:
     from ..experiment import GRIDS
-    from ..experiment.grid import is_complete
+    from ..experiment.export import export_run
+    from ..experiment.grid import export_dir
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.ray_runner import run_grid
     from ..experiment.results import collect, results_table, table_markdown, write_tables
@@ -63,18 +84,25 @@ def _experiment(args: argparse.Namespace) -> int:
                             ablations=args.ablations)
     if args.dry_run:
         print(output.table(["label", "seed", "run directory", "status"],
-                           [[r.label, r.spec.seed, r.spec.logdir, "complete" if is_complete(r) else "to run"]
-                            for r in runs]))
+                           [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))
         return 0
     Path(root).mkdir(parents=True, exist_ok=True)
     (Path(root) / "grid.json").write_text(json.dumps([r.to_dict() for r in runs], indent=2))
+
+    def export(run: GridRun, row: dict[str, Any]) -> None:
+        """Export a run the moment it finishes, so a session cut short keeps every finished run."""
+        if args.export is not None and (row["status"] == "done" or row.get("complete") == "live"):
+            row["exported"] = export_run(run.spec.logdir, export_dir(run, args.export))["to"]
+
     status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
-                      progress=not args.json)
-    done = [s["logdir"] for s in status if s["status"] != "failed"]
-    groups = collect(done)
+                      progress=not args.json, export=args.export, on_done=export)
+    results = [str(export_dir(run, args.export)) if args.export is not None else run.spec.logdir
+               for run, row in zip(runs, status, strict=True) if row["status"] != "failed"]
+    out_dir = Path(args.export) if args.export is not None else Path(root)
+    groups = collect(results)
     rows = results_table(groups)
-    files = write_tables(rows, Path(root) / "results")
-    figs = [figure2(groups, Path(root) / "figure2.png"), focus_plot(groups, Path(root) / "focus.png")]
+    files = write_tables(rows, out_dir / "results")
+    figs = [figure2(groups, out_dir / "figure2.png"), focus_plot(groups, out_dir / "focus.png")]
     failed = [s for s in status if s["status"] == "failed"]
     if args.json:
         print(json.dumps({"runs": status, "table": rows, "files": [str(f) for f in files + figs]}, indent=2,
@@ -87,8 +115,23 @@ def _experiment(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _dry_status(run: GridRun, export: str | None) -> str:
+    """What ``poel experiment`` would do with one run: skip it, resume it, or start it."""
+    from ..experiment.grid import completed_in, export_dir
+
+    where = completed_in(run, export)
+    if where == "live":
+        return "complete"
+    if where == "export":
+        return f"complete in {export_dir(run, export)}"
+    if (Path(run.spec.logdir) / "checkpoints").is_dir() and any((Path(run.spec.logdir) / "checkpoints").iterdir()):
+        return "resume from checkpoint"
+    return "to run"
+
+
 def _plot_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("runs", nargs="+", help="run directories (seeds of one method are grouped by label)")
+    p.add_argument("runs", nargs="+", help="run directories, live or exported by 'poel export' (seeds of one "
+                   "method are grouped by label)")
     p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
     p.add_argument("--focus", default=None, help="also write the focus plot here")
     p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables")
@@ -107,4 +150,26 @@ def _plot(args: argparse.Namespace) -> int:
         out += write_tables(rows, args.table)
     print(table_markdown(rows))
     print("\nwrote: " + ", ".join(str(f) for f in out))
+    return 0
+
+
+def _export_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="run directories written by 'poel run' or 'poel experiment'")
+    p.add_argument("--to", required=True, metavar="DIR", help="each run goes to DIR/<run directory name>")
+    p.add_argument("--max-rows", type=int, default=500, help="metrics.jsonl rows kept at most (default: 500)")
+    p.add_argument("--json", action="store_true", help="print what was written as JSON")
+
+
+def _export(args: argparse.Namespace) -> int:
+    from ..experiment.export import export_runs
+
+    if args.max_rows < 2:
+        raise ConfigError("--max-rows must be at least 2", "e.g. --max-rows 500")
+    done = export_runs(args.runs, args.to, args.max_rows)
+    if args.json:
+        print(json.dumps(done, indent=2))
+        return 0
+    print(output.table(["run", "exported to", "evals", "last eval", "metrics rows"],
+                       [[d["run"], d["to"], d["evals"], d["last_eval"], f"{d['metrics_kept']}/{d['metrics_rows']}"]
+                        for d in done]))
     return 0

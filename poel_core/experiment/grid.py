@@ -77,12 +77,33 @@ def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int
 GRIDS: dict[str, Callable[..., list[GridRun]]] = {"paper": paper_grid}
 
 
-def is_complete(run: GridRun) -> bool:
-    """A run is complete when its directory holds an evaluation at its final step."""
-    path = Path(run.spec.logdir)
+def final_step(run: GridRun, path: Path) -> int:
+    """The env step a complete run ends at: the grid's ``steps``, else the recorded config's ``run.steps``."""
+    if run.spec.steps is not None:
+        return int(run.spec.steps)
+    return int(json.loads((path / "run.json").read_text())["config"]["run"]["steps"])
+
+
+def _complete_at(run: GridRun, path: Path) -> bool:
     if not (path / "run.json").exists():
         return False
-    steps = run.spec.steps
-    if steps is None:
-        steps = int(json.loads((path / "run.json").read_text())["config"]["run"]["steps"])
-    return (path / "eval" / f"step_{steps:010d}.json").exists()
+    return (path / "eval" / f"step_{final_step(run, path):010d}.json").exists()
+
+
+def export_dir(run: GridRun, export: str | Path) -> Path:
+    """Where ``--export DIR`` keeps this run's results: ``DIR/<run directory name>``, e.g. ``DIR/lexa-s0``."""
+    return Path(export) / Path(run.spec.logdir).name
+
+
+def completed_in(run: GridRun, export: str | Path | None = None) -> str | None:
+    """``"live"`` or ``"export"``: where an evaluation at the run's final step exists; None when nowhere."""
+    if _complete_at(run, Path(run.spec.logdir)):
+        return "live"
+    if export is not None and _complete_at(run, export_dir(run, export)):
+        return "export"
+    return None
+
+
+def is_complete(run: GridRun, export: str | Path | None = None) -> bool:
+    """A run is complete when its directory (or its export) holds an evaluation at its final step."""
+    return completed_in(run, export) is not None

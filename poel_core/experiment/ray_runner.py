@@ -1,19 +1,22 @@
 """Run a grid as Ray tasks: local Ray by default, a cluster with ``address``.
 
 Each task calls :func:`poel_core.launch.launch` in a worker; a run whose
-directory already holds a run is resumed, a complete one is skipped, and a
-failed run is reported without stopping the others.
+directory already holds a run is resumed (from its latest checkpoint), a
+complete one is skipped (complete in its run directory, or in the export
+directory ``export`` when one is given), and a failed run is reported
+without stopping the others.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict
+from pathlib import Path
 from typing import Any
 
 from ..errors import MissingDependencyError
-from .grid import GridRun, is_complete
+from .grid import GridRun, completed_in
 
 
 def _task(spec_dict: dict[str, Any]) -> dict[str, Any]:
@@ -34,17 +37,29 @@ def _task(spec_dict: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int = 1,
-             threads_per_run: int = 1, progress: bool = True) -> list[dict[str, Any]]:
-    """Run every incomplete run of ``runs``; returns one status row per run, in grid order."""
-    try:
-        import ray
-    except ImportError as exc:
-        raise MissingDependencyError(f"'poel experiment' needs ray, which failed to import: {exc}",
-                                     "install it with: pip install 'ray[default]'") from None
-    todo = [r for r in runs if not is_complete(r)]
-    rows = {r.spec.logdir: {"logdir": r.spec.logdir, "label": r.label, "status": "complete (skipped)"}
-            for r in runs if r not in todo}
-    if todo:
+             threads_per_run: int = 1, progress: bool = True,
+             export: str | Path | None = None,
+             on_done: Callable[[GridRun, dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """Run every incomplete run of ``runs``; returns one status row per run, in grid order.
+
+    A skipped row says where the complete results are (``complete``: ``live`` or ``export``).
+    ``on_done(run, row)`` is called in the driver for every row, skipped ones
+    first and then each run as it finishes (to export it at once).
+    """
+    where = {r.spec.logdir: completed_in(r, export) for r in runs}
+    todo = [r for r in runs if where[r.spec.logdir] is None]
+    rows = {r.spec.logdir: {"logdir": r.spec.logdir, "label": r.label, "status": "complete (skipped)",
+                            "complete": where[r.spec.logdir]} for r in runs if r not in todo}
+    if on_done is not None:
+        for r in runs:
+            if r not in todo:
+                on_done(r, rows[r.spec.logdir])
+    if todo:  # ray only when something runs: tables from committed results need no ray
+        try:
+            import ray
+        except ImportError as exc:
+            raise MissingDependencyError(f"'poel experiment' needs ray, which failed to import: {exc}",
+                                         "install it with: pip install 'ray[default]'") from None
         os.environ.setdefault("RAY_DISABLE_IMPORT_WARNING", "1")
         env = {"env_vars": {"OMP_NUM_THREADS": str(threads_per_run)}}
         if address:
@@ -66,6 +81,8 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
                     run = pending.pop(ref)
                     row = ray.get(ref) | {"label": run.label}
                     rows[run.spec.logdir] = row
+                    if on_done is not None:
+                        on_done(run, row)
                     if bar is not None:
                         bar.update(1)
                         bar.write(f"{run.label} {run.spec.logdir}: {row['status']}"

@@ -31,25 +31,132 @@ def run_label(meta: dict[str, Any]) -> str:
     return f"{name} [{', '.join(relevant)}]" if relevant else name
 
 
+def eval_groups(data: dict[str, Any]) -> dict[str, float]:
+    """Success per goal group of one evaluation file, as means of its per-goal means.
+
+    An evaluation with several episodes per goal stores each goal's mean;
+    the groups are recomputed from those (not from single episodes), so a run
+    evaluated with ``run.eval_episodes=3`` weighs every goal equally. Files
+    without per-goal results (or naming goals this scene lacks) keep their
+    stored ``categories``.
+    """
+    from ..goals import goal_suite
+    from ..run.evaluate import summarise
+    from ..scene import DEFAULT_SCENE
+
+    goals = data.get("goals") or {}
+    suite = goal_suite(DEFAULT_SCENE)
+    if not goals or not set(goals) <= {g.name for g in suite}:
+        return dict(data["categories"])
+    return summarise({k: float(v) for k, v in goals.items()}, suite)
+
+
+def focus_segments(rows: Sequence[dict[str, Any]]) -> list[int]:
+    """Indices of the rows that end a focus-counting segment of a metrics log.
+
+    :class:`poel_core.methods.FocusMetrics` counts from the start of its
+    process, so a resumed run starts counting again from zero; the rows where
+    ``focus/explorer_steps`` drops mark a resume. The last row of each
+    segment holds that segment's totals.
+    """
+    ends: list[int] = []
+    last: tuple[int, float] | None = None
+    for i, row in enumerate(rows):
+        steps = row.get("focus/explorer_steps")
+        if steps is None:
+            continue
+        if last is not None and steps < last[1]:
+            ends.append(last[0])
+        last = (i, float(steps))
+    if last is not None:
+        ends.append(last[0])
+    return ends
+
+
+def focus_rows(rows: Sequence[dict[str, Any]]) -> list[int]:
+    """Indices of every row the whole-run focus metrics depend on.
+
+    Per segment: the latest row holding each ``focus/`` key (what
+    :func:`focus_from_rows` reads) and the first row holding
+    ``focus/explorer_steps`` (the drop that marks the segment's start).
+    A log reduced to a superset of these rows yields the same focus metrics.
+    """
+    keep: set[int] = set()
+    start = 0
+    for end in focus_segments(rows):
+        latest: dict[str, int] = {}
+        first = None
+        for i in range(start, end + 1):
+            for key in rows[i]:
+                if key.startswith("focus/"):
+                    latest[key] = i
+            if first is None and "focus/explorer_steps" in rows[i]:
+                first = i
+        keep |= set(latest.values()) | ({first} if first is not None else set())
+        start = end + 1
+    return sorted(keep)
+
+
+def focus_from_rows(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Whole-run focus metrics from a metrics log, across resumes.
+
+    Fractions (``near``, ``touch``) are combined weighted by each segment's
+    explorer steps, counts (``lifts``, ``explorer_steps``) are summed, and
+    ``near_episode`` is the latest value. A segment's last row may lack a
+    fraction when its last episode was an achiever one; the latest earlier
+    value of that segment is used, which covers the same explorer steps.
+    """
+    ends = focus_segments(rows)
+    if not ends:
+        return {}
+    segments: list[dict[str, float]] = []
+    start = 0
+    for end in ends:
+        seg: dict[str, float] = {}
+        for row in rows[start:end + 1]:
+            seg |= {k: float(v) for k, v in row.items() if k.startswith("focus/")}
+        segments.append(seg)
+        start = end + 1
+    total = sum(seg.get("focus/explorer_steps", 0.0) for seg in segments)
+    out: dict[str, float] = {"focus/explorer_steps": total}
+    keys = sorted({k for seg in segments for k in seg} - {"focus/explorer_steps"})
+    for key in keys:
+        have = [seg for seg in segments if key in seg]
+        if key.endswith(("/near", "/touch")):
+            weight = sum(seg.get("focus/explorer_steps", 0.0) for seg in have)
+            out[key] = (sum(seg[key] * seg.get("focus/explorer_steps", 0.0) for seg in have) / weight
+                        if weight else have[-1][key])
+        elif key.endswith("/lifts"):
+            out[key] = sum(seg[key] for seg in have)
+        else:
+            out[key] = have[-1][key]
+    return out
+
+
 def load_run(path: str | Path) -> dict[str, Any]:
-    """One run: label, evaluation curve (step -> categories) and the last focus metrics."""
+    """One run: label, evaluation curve (step -> group success) and whole-run focus metrics.
+
+    Works on a live run directory and on one exported by ``poel export``
+    alike: both hold ``run.json``, ``eval/step_*.json`` and ``metrics.jsonl``.
+    """
+    from ..run.metrics import read
+
     path = Path(path)
     if not (path / "run.json").exists():
-        raise PoelError(f"{path} is not a run directory (no run.json)", "pass directories written by 'poel run'")
+        raise PoelError(f"{path} is not a run directory (no run.json)",
+                        "pass directories written by 'poel run' or 'poel export'")
     meta = json.loads((path / "run.json").read_text())
     curve = []
+    episodes = []
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
-        curve.append((int(data["step"]), data["categories"]))
-    focus: dict[str, float] = {}
-    if (path / "metrics.jsonl").exists():
-        for line in (path / "metrics.jsonl").read_text().splitlines():
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                continue  # a line cut by a kill
-            focus |= {k: v for k, v in row.items() if k.startswith("focus/")}
-    return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve, "focus": focus}
+        curve.append((int(data["step"]), eval_groups(data)))
+        episodes.append(int(data.get("episodes", 1)))
+    method = meta["config"].get("method", {})
+    return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,
+            "focus": focus_from_rows(read(path / "metrics.jsonl")),
+            "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
+            "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0}
 
 
 def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
@@ -75,7 +182,8 @@ def results_table(groups: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any
     for label, runs in groups.items():
         finals = [r["curve"][-1][1] for r in runs if r["curve"]]
         row: dict[str, Any] = {"method": label, "seeds": len(finals),
-                               "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0)}
+                               "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0),
+                               "episodes": min((r["eval_episodes"] for r in runs if r["curve"]), default=0)}
         for g in TABLE_GROUPS:
             row[g] = mean_se([f[g] for f in finals if g in f])
         for cube in FOCUS_OBJECTS:
@@ -94,13 +202,14 @@ def _cell(value: tuple[float, float], digits: int) -> str:
 
 
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Success per goal group, then exploration focus (fraction of explorer steps near each cube)."""
+    """Success per goal group (with evaluation episodes per goal), then exploration focus."""
     out = []
-    for cols, digits in ((list(TABLE_GROUPS), 2), ([f"near {c}" for c in FOCUS_OBJECTS], 3)):
-        head = ["method", "seeds", "steps", *cols]
+    for cols, digits, success in ((list(TABLE_GROUPS), 2, True), ([f"near {c}" for c in FOCUS_OBJECTS], 3, False)):
+        head = ["method", "seeds", "steps", *(["episodes/goal"] if success else []), *cols]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in rows:
-            cells = [r["method"], str(r["seeds"]), str(r["steps"])] + [_cell(r[c], digits) for c in cols]
+            cells = [r["method"], str(r["seeds"]), str(r["steps"]), *([str(r["episodes"])] if success else [])]
+            cells += [_cell(r[c], digits) for c in cols]
             lines.append("| " + " | ".join(cells) + " |")
         out.append("\n".join(lines))
     return "\n\n".join(out)
@@ -109,9 +218,10 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
 def table_csv(rows: Sequence[dict[str, Any]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["method", "seeds", "steps"] + [f"{g} {s}" for g in _columns() for s in ("mean", "se")])
+    w.writerow(["method", "seeds", "steps", "episodes"] + [f"{g} {s}" for g in _columns() for s in ("mean", "se")])
     for r in rows:
-        w.writerow([r["method"], r["seeds"], r["steps"]] + [f"{x:.4f}" for g in _columns() for x in r[g]])
+        w.writerow([r["method"], r["seeds"], r["steps"], r["episodes"]]
+                   + [f"{x:.4f}" for g in _columns() for x in r[g]])
     return buf.getvalue()
 
 
