@@ -62,6 +62,9 @@ def test_two_run_grid_on_local_ray(tmp_path, capsys):
     table = json.loads((exp / "results.json").read_text())
     assert {row["method"] for row in table} == {"poel [blue_cube]", "lexa"}
     assert all(row["steps"] == 40 for row in table)
+    diffs = json.loads((exp / "results_vs_lexa.json").read_text())  # the report's POEL - LEXA numbers
+    assert {(d["method"], d["group"]) for d in diffs} == {("poel [blue_cube]", f"{c}/blue")
+                                                         for c in ("reaching", "pushing", "pick_place")}
     purpose = json.loads((exp / "poel-blue-s0" / "purpose.json").read_text())
     assert purpose["interpretation"]["relevant"] == ["blue_cube"]
     assert (root / "lexa-s0" / "replay").is_dir() and not (exp / "lexa-s0" / "replay").exists()

@@ -146,6 +146,7 @@ def test_grid_skips_a_run_complete_in_its_export_without_ray(live, tmp_path, cap
     table = json.loads((exp / "results.json").read_text())
     assert table[0]["method"] == "poel [blue_cube]" and table[0]["steps"] == 160
     assert (exp / "figure2.png").stat().st_size > 0 and not (tmp_path / "runs" / "poel-blue-s0").exists()
+    assert not (exp / "results_vs_lexa.json").exists()  # no LEXA runs in this grid: nothing to compare with
 
 
 def test_grid_resumes_a_run_from_its_live_checkpoint(tmp_path, capsys):

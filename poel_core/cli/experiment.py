@@ -66,6 +66,7 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
 
 def _experiment(args: argparse.Namespace) -> int:
     from ..experiment import GRIDS
+    from ..experiment.compare import compare, compare_markdown, write_compare
     from ..experiment.export import export_run
     from ..experiment.grid import export_dir
     from ..experiment.plots import figure2, focus_plot
@@ -103,12 +104,18 @@ def _experiment(args: argparse.Namespace) -> int:
     rows = results_table(groups)
     files = write_tables(rows, out_dir / "results")
     figs = [figure2(groups, out_dir / "figure2.png"), focus_plot(groups, out_dir / "focus.png")]
+    diffs = []
+    if any(runs[0]["method"] == "lexa" for runs in groups.values()) and len(groups) > 1:
+        diffs = compare(groups, "lexa")
+        files += write_compare(diffs, out_dir / "results_vs_lexa")
     failed = [s for s in status if s["status"] == "failed"]
     if args.json:
-        print(json.dumps({"runs": status, "table": rows, "files": [str(f) for f in files + figs]}, indent=2,
-                         default=list))
+        print(json.dumps({"runs": status, "table": rows, "compare": diffs, "files": [str(f) for f in files + figs]},
+                         indent=2, default=list))
     else:
         print(table_markdown(rows))
+        if diffs:
+            print("\n" + compare_markdown(diffs))
         print("\nwrote: " + ", ".join(str(f) for f in files + figs))
         for s in failed:
             print(f"FAILED {s['logdir']}: {s['error']}")
@@ -135,13 +142,18 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
     p.add_argument("--focus", default=None, help="also write the focus plot here")
     p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables")
+    p.add_argument("--compare", default=None, metavar="BASELINE",
+                   help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
+                   "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from ..experiment.compare import compare, compare_markdown, write_compare
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.results import collect, results_table, table_markdown, write_tables
 
     groups = collect(args.runs)
+    diffs = compare(groups, args.compare) if args.compare else None  # a bad baseline fails before any file
     out = [figure2(groups, args.output)]
     if args.focus:
         out.append(focus_plot(groups, args.focus))
@@ -149,8 +161,17 @@ def _plot(args: argparse.Namespace) -> int:
     if args.table:
         out += write_tables(rows, args.table)
     print(table_markdown(rows))
+    if diffs is not None:
+        if args.table:
+            out += write_compare(diffs, f"{args.table}_vs_{_slug(args.compare)}")
+        print("\n" + compare_markdown(diffs))
     print("\nwrote: " + ", ".join(str(f) for f in out))
     return 0
+
+
+def _slug(name: str) -> str:
+    """A baseline label as a file-name part: ``poel [blue_cube]`` -> ``poel_blue_cube``."""
+    return "_".join("".join(c if c.isalnum() or c == "_" else " " for c in name).split())
 
 
 def _export_args(p: argparse.ArgumentParser) -> None:

@@ -1,4 +1,4 @@
-"""The paper's Figure 2 layout (success vs env steps) and an exploration-focus plot."""
+"""The paper's Figure 2 (success vs env steps per goal category) and an exploration-focus plot."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ from typing import Any
 
 import numpy as np
 
-PANELS = (("reaching", "blue"), ("pushing", "blue"), ("pick_place", "blue"),
-          ("reaching", "green"), ("pushing", "green"), ("pick_place", "green"))
+#: The paper's three panels (one per cube goal category), then posture.
+CATEGORIES = ("reaching", "pushing", "pick_place")
+TITLES = {"reaching": "reaching", "pushing": "pushing", "pick_place": "pick & place", "posture": "posture"}
 
 
 def _curve(runs: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -22,34 +23,90 @@ def _curve(runs: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray
     return np.array(common), vals.mean(0), se
 
 
+def _line(ax: Any, runs: list[dict[str, Any]], key: str, colour: Any, style: str, label: str | None) -> bool:
+    """Mean over seeds with a standard-error band; False when no run evaluated ``key``."""
+    x, m, se = _curve(runs, key)
+    if not x.size:
+        return False
+    ax.plot(x, m, style, marker="o", ms=3, color=colour, label=label)
+    ax.fill_between(x, m - se, m + se, alpha=0.15, color=colour)
+    return True
+
+
+def panels(groups: dict[str, list[dict[str, Any]]]) -> tuple[list[str], dict[tuple[str, str], list[tuple]]]:
+    """Figure 2's layout: the purpose colour of each row, and per (row, column) the lines to draw.
+
+    One row per purpose colour among the runs (``blue`` for "learn to
+    manipulate blue objects"), columns reaching, pushing, pick & place and
+    posture. A row holds the methods with that purpose and every method
+    without one (LEXA, ALAN*); each line is ``(label, group key, style)``,
+    style ``-`` for the goals of the purpose cube and ``--`` for those of the
+    other cube. Without purpose runs there is one row, solid for the first
+    cube colour.
+    """
+    from .compare import goal_colours, purpose_colours
+
+    colours = goal_colours(groups) or ["blue", "green"]
+    purposes = purpose_colours([r for runs in groups.values() for r in runs]) or [colours[0]]
+    lines: dict[tuple[str, str], list[tuple]] = {}
+    for purpose in purposes:
+        others = [c for c in colours if c != purpose]
+        shown = [label for label, runs in groups.items()
+                 if purpose in purpose_colours(runs) or not purpose_colours(runs)]
+        for category in (*CATEGORIES, "posture"):
+            if category == "posture":
+                keys = [("posture", "-")]
+            else:
+                keys = [(f"{category}/{purpose}", "-")] + [(f"{category}/{o}", "--") for o in others]
+            lines[(purpose, category)] = [(label, key, style) for label in shown for key, style in keys]
+    return purposes, lines
+
+
 def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
-    """2 x 3 panels (blue / green x reaching, pushing, pick-and-place); one line per method."""
+    """The paper's Figure 2: success vs env steps, mean and standard error over seeds (layout: :func:`panels`).
+
+    Solid and dashed lines of one method share its colour, so a purpose's
+    gain on its cube and its cost on the other cube read off the same panel.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), sharex=True, sharey=True)
-    for ax, (cat, colour) in zip(axes.flat, PANELS, strict=True):
-        for label, runs in groups.items():
-            x, m, se = _curve(runs, f"{cat}/{colour}")
-            if x.size:
-                (line,) = ax.plot(x, m, marker="o", ms=3, label=f"{label} (n={len(runs)})")
-                ax.fill_between(x, m - se, m + se, alpha=0.2, color=line.get_color())
-        ax.set_title(f"{cat.replace('_', ' & ')} - {colour}")
-        ax.set_ylim(-0.05, 1.05)
-        ax.grid(alpha=0.3)
+    from .compare import goal_colours, purpose_colours
+
+    purposes, lines = panels(groups)
+    solid = "purpose cube" if purpose_colours([r for v in groups.values() for r in v]) else f"{purposes[0]} cube"
+    colours = goal_colours(groups) or ["blue", "green"]
+    palette = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    method_colour = {label: palette[i % len(palette)] for i, label in enumerate(groups)}
+    columns = (*CATEGORIES, "posture")
+    fig, axes = plt.subplots(len(purposes), len(columns), figsize=(3.3 * len(columns), 2.9 * len(purposes) + 0.6),
+                             sharex=True, sharey=True, squeeze=False)
+    drawn: set[str] = set()
+    for row, purpose in enumerate(purposes):
+        others = [c for c in colours if c != purpose]
+        for col, category in enumerate(columns):
+            ax = axes[row, col]
+            for label, key, style in lines[(purpose, category)]:
+                if _line(ax, groups[label], key, method_colour[label], style, None):
+                    drawn.add(label)
+            title = TITLES[category]
+            if category != "posture":
+                title += f": {purpose} cube" + (f" (dashed: {', '.join(others)})" if others else "")
+            ax.set_title(title, fontsize=9)
+            ax.set_ylim(-0.05, 1.05)
+            ax.grid(alpha=0.3)
+        axes[row, 0].set_ylabel(f"success\n(purpose: {purpose})" if len(purposes) > 1 else "success")
     for ax in axes[-1]:
         ax.set_xlabel("env steps")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("success")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    for ax in axes.flat:
-        if ax.get_legend_handles_labels()[0]:
-            handles, labels = ax.get_legend_handles_labels()
-            break
-    fig.legend(handles, labels, loc="lower center", ncol=max(1, len(labels)), frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    handles = [Line2D([], [], color=method_colour[label], label=f"{label} (n={len(groups[label])})")
+               for label in groups if label in drawn]
+    handles += [Line2D([], [], color="0.3", ls="-", label=solid),
+                Line2D([], [], color="0.3", ls="--", label="other cube")]
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 6), frameon=False, fontsize=8)
+    fig.tight_layout(rect=(0, 0.1 if len(purposes) == 1 else 0.06, 1, 1))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
