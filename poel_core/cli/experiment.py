@@ -1,5 +1,6 @@
-"""``poel experiment`` (a grid of runs on Ray), ``poel plot`` (figures and tables from run directories)
-and ``poel export`` (a run's results, without replay or checkpoints, as files to commit).
+"""``poel experiment`` (a grid of runs on Ray), ``poel plot`` (figures and tables from run directories),
+``poel export`` (a run's results, without replay or checkpoints, as files to commit) and ``poel diagnose``
+(what a run's replay says about its purpose labels and focus).
 
 A grid finished across several sessions: give the same ``--export DIR``
 (e.g. ``docs/results/<grid-name>``) on every ``poel experiment`` call. A run
@@ -33,6 +34,8 @@ def commands() -> list[Command]:
                 _plot_args, _plot, "core"),
         Command("export", "copy runs' results (run.json, purpose, evaluations, downsampled metrics) to a directory",
                 _export_args, _export, "core"),
+        Command("diagnose", "how often the purpose labels fire in a run's replay, and where its explorer spends "
+                "its time", _diagnose_args, _diagnose, "core"),
     ]
 
 
@@ -193,4 +196,20 @@ def _export(args: argparse.Namespace) -> int:
     print(output.table(["run", "exported to", "evals", "last eval", "metrics rows"],
                        [[d["run"], d["to"], d["evals"], d["last_eval"], f"{d['metrics_kept']}/{d['metrics_rows']}"]
                         for d in done]))
+    return 0
+
+
+def _diagnose_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="live run directories (with replay/), e.g. runs/grid/poel-blue-s0")
+    p.add_argument("--json", action="store_true", help="print a JSON list, one object per run")
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from ..experiment.diagnose import diagnose, render
+
+    found = [diagnose(r) for r in args.runs]  # every run checked before anything is printed
+    if args.json:
+        print(json.dumps(found, indent=2))
+    else:
+        print("\n\n".join(render(d) for d in found))
     return 0
