@@ -175,3 +175,18 @@ def test_export_cli(live, tmp_path, capsys):
     assert [Path(d["to"]).name for d in done] == ["poel-blue-s0", "lexa-s0"]
     assert not (tmp_path / "out" / "lexa-s0" / "replay").exists()
     assert main(["export", str(tmp_path / "nothing"), "--to", str(tmp_path / "out")]) == 2
+
+
+def test_a_run_stopped_by_its_time_limit_is_complete(tmp_path):
+    (run,) = _grid(tmp_path / "runs", 1000)
+    path = Path(run.spec.logdir)
+    (path / "eval").mkdir(parents=True)
+    cfg = {"run": {"steps": 1000, "time_limit": 5}}
+    (path / "run.json").write_text(json.dumps({"sim": "pybullet", "agent": "lexa", "seed": 0, "config": cfg}))
+    (path / "eval" / "step_0000000060.json").write_text("{}")
+    rows = [{"step": 40, "perf/wall_s": 3.0}, {"step": 60, "perf/wall_s": 4.0}, {"step": 60, "eval/all": 0.0}]
+    (path / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert completed_in(run) is None  # killed before its time was up: resume it
+    rows[1]["perf/wall_s"] = 5.2
+    (path / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert completed_in(run) == "live"  # its time ran out at step 60 and step 60 was evaluated

@@ -84,10 +84,32 @@ def final_step(run: GridRun, path: Path) -> int:
     return int(json.loads((path / "run.json").read_text())["config"]["run"]["steps"])
 
 
+def _stopped_by_time_limit(path: Path) -> int | None:
+    """The env step a run ended at because ``run.time_limit`` ran out (None when it did not).
+
+    Such a run is finished although it never reached its steps: resuming it
+    would only add an episode and an evaluation per call. The loop's last
+    training row logs ``perf/wall_s`` (summed over resumes) at the step of
+    its final evaluation.
+    """
+    from ..run.metrics import read
+
+    limit = float(json.loads((path / "run.json").read_text())["config"]["run"].get("time_limit", 0) or 0)
+    if limit <= 0:
+        return None
+    rows = [r for r in read(path / "metrics.jsonl") if "perf/wall_s" in r]
+    if rows and float(rows[-1]["perf/wall_s"]) >= limit:
+        return int(rows[-1]["step"])
+    return None
+
+
 def _complete_at(run: GridRun, path: Path) -> bool:
     if not (path / "run.json").exists():
         return False
-    return (path / "eval" / f"step_{final_step(run, path):010d}.json").exists()
+    if (path / "eval" / f"step_{final_step(run, path):010d}.json").exists():
+        return True
+    stopped = _stopped_by_time_limit(path)
+    return stopped is not None and (path / "eval" / f"step_{stopped:010d}.json").exists()
 
 
 def export_dir(run: GridRun, export: str | Path) -> Path:
@@ -105,5 +127,8 @@ def completed_in(run: GridRun, export: str | Path | None = None) -> str | None:
 
 
 def is_complete(run: GridRun, export: str | Path | None = None) -> bool:
-    """A run is complete when its directory (or its export) holds an evaluation at its final step."""
+    """A run is complete when its directory (or its export) holds an evaluation at its final step.
+
+    The final step is the run's steps, or the step at which ``run.time_limit`` stopped it.
+    """
     return completed_in(run, export) is not None
