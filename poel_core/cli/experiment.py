@@ -108,7 +108,7 @@ def _experiment(args: argparse.Namespace) -> int:
     files = write_tables(rows, out_dir / "results")
     figs = [figure2(groups, out_dir / "figure2.png"), focus_plot(groups, out_dir / "focus.png")]
     diffs = []
-    if any(runs[0]["method"] == "lexa" for runs in groups.values()) and len(groups) > 1:
+    if any(group[0]["method"] == "lexa" for group in groups.values()) and len(groups) > 1:
         diffs = compare(groups, "lexa")
         files += write_compare(diffs, out_dir / "results_vs_lexa")
     failed = [s for s in status if s["status"] == "failed"]

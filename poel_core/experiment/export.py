@@ -63,8 +63,9 @@ def _write_text(target: Path, text: str) -> None:
 def export_run(src: str | Path, dest: str | Path, max_rows: int = MAX_ROWS) -> dict[str, Any]:
     """Copy one run's results from ``src`` to ``dest``; returns what was written.
 
-    ``dest``'s evaluation files are made to match ``src``'s exactly (stale
-    ones are removed), so an export never mixes two attempts at a run.
+    ``dest``'s evaluation and purpose files are made to match ``src``'s
+    exactly (stale ones are removed), so an export never mixes two attempts
+    at a run.
     """
     from ..run.metrics import read
 
@@ -79,6 +80,8 @@ def export_run(src: str | Path, dest: str | Path, max_rows: int = MAX_ROWS) -> d
     if (src / "purpose.json").exists():
         _write_text(dest / "purpose.json", (src / "purpose.json").read_text())
         written.append(dest / "purpose.json")
+    elif (dest / "purpose.json").exists():
+        (dest / "purpose.json").unlink()  # left by an earlier run with a purpose
     evals = sorted((src / "eval").glob("step_*.json")) if (src / "eval").exists() else []
     names = {f.name for f in evals}
     for f in evals:
