@@ -23,12 +23,30 @@ from poel_core.reward import RewardContext
 from poel_core.statetree import to_numpy, to_torch
 
 from .achiever import GOAL_REWARDS, Distance, observation_reward
-from .behavior import ActorCritic
+from .behavior import ActorCritic, Learner, draw_noise, train_jointly
 from .memory import keep_freed_memory
 from .rssm import RSSM, State
 from .world_model import WorldModel
 
 OBS_KEYS = {"pixels": ("image",), "state": ("proprio", "objects")}
+
+
+def cpu_has_native_bf16(cpuinfo: str | None = None) -> bool:
+    """True where the CPU computes bf16 in hardware (AVX512-BF16 or AMX), not by emulation.
+
+    ``torch.ops.mkldnn._is_mkldnn_bf16_supported()`` is also true on plain
+    AVX-512 (avx512bw) CPUs, where oneDNN emulates bf16 and a bf16 update is
+    slower than fp32 (measured: 32.0 s against 12.3 s for the paper preset).
+    On Linux the CPU flags decide; elsewhere oneDNN's own answer is used.
+    """
+    if cpuinfo is None:
+        try:
+            with open("/proc/cpuinfo") as f:
+                cpuinfo = f.read()
+        except OSError:
+            return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    flags = {w for line in cpuinfo.splitlines() if line.startswith("flags") for w in line.split(":", 1)[-1].split()}
+    return bool(flags & {"avx512_bf16", "amx_bf16"})
 
 
 def resolve_precision(name: str, device: torch.device) -> str:
@@ -43,7 +61,7 @@ def resolve_precision(name: str, device: torch.device) -> str:
         raise ConfigError(f"agent.precision {name!r} is not valid", "choose one of: auto, fp32, bf16")
     if device.type == "cuda":
         return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
-    return "bf16" if device.type == "cpu" and torch.ops.mkldnn._is_mkldnn_bf16_supported() else "fp32"
+    return "bf16" if device.type == "cpu" and cpu_has_native_bf16() else "fp32"
 
 
 class LexaAgent:
@@ -68,8 +86,11 @@ class LexaAgent:
         obs_dim = 0 if spec.obs_mode == "pixels" else 8 + 7 * len(spec.object_names)
         a = spec.action_dim
         m = cfg["model"]
+        # fast: fused optimizers, the explorer and achiever imagined in one rollout with one backward pass;
+        # False is the plain reference path (same maths, one module and one parameter at a time)
+        self.fast = bool(cfg.get("fast", True))
         self.wm = WorldModel(spec.obs_mode, obs_dim, a, m).to(self.device)
-        self.wm_opt = torch.optim.Adam(self.wm.parameters(), lr=m["lr"], eps=m["eps"])
+        self.wm_opt = torch.optim.Adam(self.wm.parameters(), lr=m["lr"], eps=m["eps"])  # set_fast(): fused or not
         feat = self.wm.rssm.feat_dim
         self.terms = self._make_terms(cfg["explorer"], feat, m["stoch"], a)
         self.weights = dict(cfg["explorer"]["rewards"])
@@ -85,6 +106,32 @@ class LexaAgent:
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
         self.precision = resolve_precision(cfg["precision"], self.device)
         self.updates = 0
+        self.set_fast(self.fast)
+
+    def set_fast(self, fast: bool) -> None:
+        """Choose the fast path or the plain reference path (``agent.fast``); both compute the same losses.
+
+        The layer-level switches (``behavior.FREEZE``, ``nets.CHANNELS_LAST``,
+        ``nets.DECONV_AS_MATMUL``, ``rssm.FAST``) are module flags, so the
+        choice holds for every LEXA agent of the process.
+        """
+        from . import behavior, nets, rssm
+
+        self.fast = bool(fast)
+        behavior.FREEZE = nets.CHANNELS_LAST = nets.DECONV_AS_MATMUL = rssm.FAST = self.fast
+        optimizers = [self.wm_opt, self.distance.opt]
+        optimizers += [o for ac in (self.explorer, self.achiever) for o in (ac.actor_opt, ac.value_opt)]
+        for term in self.terms.values():
+            net = getattr(term, "net", None)
+            if net is not None and hasattr(net, "naive"):
+                net.naive = not self.fast
+            if isinstance(getattr(term, "opt", None), torch.optim.Optimizer):
+                optimizers.append(term.opt)
+        fused_ok = self.device.type in ("cpu", "cuda")
+        for opt in optimizers:
+            for group in opt.param_groups:
+                group["fused"] = self.fast and fused_ok or None
+                group["foreach"] = None
 
     # ------------------------------------------------------------------ construction
     def _make_terms(self, cfg: Mapping[str, Any], feat: int, stoch: int, action: int) -> dict[str, Any]:
@@ -169,9 +216,9 @@ class LexaAgent:
             wm_loss, post, embed, metrics = self.wm.loss(batch)
         self.wm_opt.zero_grad(set_to_none=True)
         wm_loss.backward()
-        metrics["wm/grad_norm"] = nn.utils.clip_grad_norm_(self.wm.parameters(), m["clip"])
+        metrics["wm/grad_norm"] = nn.utils.clip_grad_norm_(self.wm.parameters(), m["clip"], foreach=self.fast or None)
         self.wm_opt.step()
-        out = {k: float(v) for k, v in metrics.items()}
+        out = dict(zip(metrics, torch.stack([v.float() for v in metrics.values()]).tolist(), strict=True))
         post = {k: v.detach().float() for k, v in post.items()}
         embed = embed.detach().float()
         real = dict(batch) | {"features": RSSM.feat(post), "stoch": post["stoch"]}
@@ -192,10 +239,6 @@ class LexaAgent:
             imagined = {"features": traj["feat"][1:], "action": traj["action"]}
             return sum(w * self.terms[name](imagined, context) for name, w in self.weights.items())
 
-        with self._autocast():
-            ex, _ = self.explorer.train_step(self.wm.rssm, start, explore_reward, frozen_modules=term_modules)
-        out |= {f"explorer/{k}": v for k, v in ex.items()}
-
         flat_embed = embed.reshape(-1, embed.shape[-1])
         perm = torch.as_tensor(self.rng.permutation(flat_embed.shape[0]), device=self.device)
         goal = flat_embed[perm]  # (N, E): embeddings of other frames of the batch
@@ -210,10 +253,22 @@ class LexaAgent:
             # the distance regresses [0, 1]; clamping keeps the actor from chasing its extrapolation
             return -self.distance(embed_hat, goal.expand_as(embed_hat)).clamp(0.0, 1.0)
 
+        n = start["deter"].shape[0]
+        # every sample of both rollouts drawn here, explorer first: both paths consume the same numbers
+        noises = [draw_noise(ac.horizon, n, self.spec.action_dim, m["stoch"], self.device)
+                  for ac in (self.explorer, self.achiever)]
+        explorer = Learner(self.explorer, explore_reward, None, term_modules, noises[0])
+        achiever = Learner(self.achiever, goal_reward, goal,
+                           (self.wm.embed_head, self.wm.decoder, self.distance), noises[1])
         with self._autocast():
-            ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,
-                                                 frozen_modules=(self.wm.embed_head, self.wm.decoder,
-                                                                 self.distance))
+            if self.fast and self.explorer.horizon == self.achiever.horizon:
+                (ex, _), (ach, traj) = train_jointly(self.wm.rssm, start, [explorer, achiever])
+            else:
+                ex, _ = self.explorer.train_step(self.wm.rssm, start, explore_reward,
+                                                 frozen_modules=term_modules, noise=noises[0])
+                ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,
+                                                     frozen_modules=achiever.frozen_modules, noise=noises[1])
+        out |= {f"explorer/{k}": v for k, v in ex.items()}
         out |= {f"achiever/{k}": v for k, v in ach.items()}
         if self.goal_reward == "temporal":
             with torch.no_grad():

@@ -5,13 +5,22 @@ the RSSM prior forward for ``horizon`` steps; rewards of the imagined states
 give lambda-returns bootstrapped with a slow value copy. The actor maximises
 the returns by backpropagating through the dynamics (world-model weights
 frozen, not detached), the value regresses them.
+
+:func:`train_jointly` trains several actor-critics (the explorer and the
+achiever) on one rollout of the stacked starts: the RSSM runs once on
+(M N) rows instead of M times on N, and one backward pass serves every
+actor (their parameters are disjoint and the rows independent, so each
+gets exactly the gradient of its own loss). The noise of every sample is
+drawn beforehand by :func:`draw_noise` in the same order for both paths,
+so the joint and the one-at-a-time path compute the same numbers.
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 import torch
@@ -76,45 +85,152 @@ class ActorCritic(nn.Module):
         mean, std = self.actor(self._inp(feat, goal))
         return Actor.sample(mean, std) if sample else mean
 
-    def imagine(self, rssm: RSSM, start: State, goal: torch.Tensor | None) -> dict[str, torch.Tensor]:
-        """Roll the prior forward: feat (H + 1, N, F), action (H, N, A), entropy (H, N)."""
+    def imagine(self, rssm: RSSM, start: State, goal: torch.Tensor | None,
+                noise: Mapping[str, torch.Tensor] | None = None) -> dict[str, torch.Tensor]:
+        """Roll the prior forward: feat (H + 1, N, F), action (H, N, A), entropy (H, N).
+
+        ``noise``: pre-drawn standard normals, ``action`` (H, N, A) and ``stoch`` (H, N, S).
+        """
         state = start
         feats, actions, ents = [RSSM.feat(start)], [], []
-        for _ in range(self.horizon):
+        for t in range(self.horizon):
             mean, std = self.actor(self._inp(feats[-1].detach(), goal))
-            action = Actor.sample(mean, std)
-            state = rssm.img_step(state, action)
+            action = Actor.sample(mean, std, None if noise is None else noise["action"][t])
+            state = rssm.img_step(state, action, noise=None if noise is None else noise["stoch"][t])
             feats.append(RSSM.feat(state))
             actions.append(action)
             ents.append(Actor.entropy(std))
         return {"feat": torch.stack(feats), "action": torch.stack(actions), "entropy": torch.stack(ents)}
 
+    def actor_loss(self, traj: Mapping[str, torch.Tensor], reward: torch.Tensor,
+                   goal: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(actor loss, lambda-returns (H, N), discount weights (H, 1)) of one imagined rollout."""
+        target_v = self.slow_value(self._inp(traj["feat"], goal)).squeeze(-1)  # (H + 1, N)
+        ret = lambda_return(reward, target_v, self.gamma, self.lam)  # (H, N)
+        weight = torch.cumprod(torch.full_like(ret[:, :1], self.gamma), 0).detach() / self.gamma  # (H, 1)
+        loss = -(weight * ret).mean() - self.entropy * (weight * traj["entropy"]).mean()
+        return loss, ret, weight
+
+    def value_loss(self, traj: Mapping[str, torch.Tensor], ret: torch.Tensor, weight: torch.Tensor,
+                   goal: torch.Tensor | None) -> torch.Tensor:
+        feat = traj["feat"][:-1].detach()
+        value = self.value(self._inp(feat, goal)).squeeze(-1)  # (H, N)
+        return 0.5 * (weight * (value - ret.detach()).pow(2)).mean()
+
+    def after_step(self) -> None:
+        """Count the update; copy the value into the slow value every ``slow_every`` updates."""
+        self.updates += 1
+        if self.updates % self.slow_every == 0:
+            self.slow_value.load_state_dict(self.value.state_dict())
+
     def train_step(self, rssm: RSSM, start: State, reward_fn: Callable[[dict[str, torch.Tensor]], torch.Tensor],
-                   goal: torch.Tensor | None = None, frozen_modules: tuple[nn.Module, ...] = ()) -> tuple[
+                   goal: torch.Tensor | None = None, frozen_modules: tuple[nn.Module, ...] = (),
+                   noise: Mapping[str, torch.Tensor] | None = None) -> tuple[
                        dict[str, float], dict[str, torch.Tensor]]:
         """One actor and one value step; returns metrics and the (detached) imagined rollout."""
         with frozen(rssm, self.value, self.slow_value, *frozen_modules):
-            traj = self.imagine(rssm, start, goal)
+            traj = self.imagine(rssm, start, goal, noise)
             reward = reward_fn(traj)  # (H, N)
-            target_v = self.slow_value(self._inp(traj["feat"], goal)).squeeze(-1)  # (H + 1, N)
-            ret = lambda_return(reward, target_v, self.gamma, self.lam)  # (H, N)
-            weight = torch.cumprod(torch.full_like(ret[:, :1], self.gamma), 0).detach() / self.gamma  # (H, 1)
-            actor_loss = -(weight * ret).mean() - self.entropy * (weight * traj["entropy"]).mean()
+            actor_loss, ret, weight = self.actor_loss(traj, reward, goal)
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         actor_norm = nn.utils.clip_grad_norm_(self.actor.parameters(), self.clip)
         self.actor_opt.step()
-        feat = traj["feat"][:-1].detach()
-        value = self.value(self._inp(feat, goal)).squeeze(-1)
-        value_loss = 0.5 * (weight * (value - ret.detach()).pow(2)).mean()
+        value_loss = self.value_loss(traj, ret, weight, goal)
         self.value_opt.zero_grad(set_to_none=True)
         value_loss.backward()
         value_norm = nn.utils.clip_grad_norm_(self.value.parameters(), self.clip)
         self.value_opt.step()
-        self.updates += 1
-        if self.updates % self.slow_every == 0:
-            self.slow_value.load_state_dict(self.value.state_dict())
-        metrics = {"actor": actor_loss.item(), "value": value_loss.item(), "reward": reward.mean().item(),
-                   "return": ret.mean().item(), "entropy": traj["entropy"].mean().item(),
-                   "actor_grad": actor_norm.item(), "value_grad": value_norm.item()}
-        return metrics, {k: v.detach() for k, v in traj.items()}
+        self.after_step()
+        return _metrics(actor_loss, value_loss, reward, ret, traj, actor_norm, value_norm), _detach(traj)
+
+
+def _metrics(actor_loss: torch.Tensor, value_loss: torch.Tensor, reward: torch.Tensor, ret: torch.Tensor,
+             traj: Mapping[str, torch.Tensor], actor_norm: torch.Tensor, value_norm: torch.Tensor) -> dict[str, float]:
+    values = torch.stack([actor_loss.detach(), value_loss.detach(), reward.detach().mean(), ret.detach().mean(),
+                          traj["entropy"].detach().mean(), actor_norm, value_norm]).tolist()  # one copy out
+    return dict(zip(("actor", "value", "reward", "return", "entropy", "actor_grad", "value_grad"), values,
+                    strict=True))
+
+
+def _detach(traj: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    return {k: v.detach() for k, v in traj.items()}
+
+
+def draw_noise(horizon: int, n: int, action_dim: int, stoch_dim: int, device: torch.device) -> dict[str, torch.Tensor]:
+    """The standard normals one imagined rollout consumes: action (H, N, A) and stoch (H, N, S)."""
+    return {"action": torch.randn(horizon, n, action_dim, device=device),
+            "stoch": torch.randn(horizon, n, stoch_dim, device=device)}
+
+
+@dataclass
+class Learner:
+    """One actor-critic's share of a joint step: its goal, reward function, frozen modules and noise."""
+
+    ac: ActorCritic
+    reward_fn: Callable[[dict[str, torch.Tensor]], torch.Tensor]
+    goal: torch.Tensor | None = None
+    frozen_modules: tuple[nn.Module, ...] = ()
+    noise: Mapping[str, torch.Tensor] | None = None
+
+
+def imagine_jointly(rssm: RSSM, start: State, learners: Sequence[Learner]) -> list[dict[str, torch.Tensor]]:
+    """One rollout of the starts stacked M times, each block driven by its own actor.
+
+    Returns one trajectory per learner, each as :meth:`ActorCritic.imagine` returns it.
+    """
+    n = start["deter"].shape[0]
+    m = len(learners)
+    horizon = learners[0].ac.horizon
+    state = {k: v.repeat(m, 1) for k, v in start.items()}  # (M N, ...)
+    noise = {k: torch.cat([ln.noise[k] for ln in learners], 1) for k in ("action", "stoch")}  # (H, M N, .)
+    feats, actions, stds = [RSSM.feat(state)], [], []
+    for t in range(horizon):
+        feat = feats[-1].detach()
+        outs = [ln.ac.actor(ln.ac._inp(feat[i * n:(i + 1) * n], ln.goal)) for i, ln in enumerate(learners)]
+        mean = torch.cat([o[0] for o in outs])  # (M N, A)
+        std = torch.cat([o[1] for o in outs])
+        action = Actor.sample(mean, std, noise["action"][t])
+        state = rssm.img_step(state, action, noise=noise["stoch"][t])
+        feats.append(RSSM.feat(state))
+        actions.append(action)
+        stds.append(std)
+    whole = {"feat": torch.stack(feats), "action": torch.stack(actions),
+             "entropy": Actor.entropy(torch.stack(stds))}  # one entropy for all steps: (H, M N)
+    return [{k: v[:, i * n:(i + 1) * n] for k, v in whole.items()} for i in range(m)]
+
+
+def train_jointly(rssm: RSSM, start: State, learners: Sequence[Learner]) -> list[
+        tuple[dict[str, float], dict[str, torch.Tensor]]]:
+    """One actor and one value step for every learner, as ``train_step`` one after another would do.
+
+    Every learner needs pre-drawn ``noise`` and the same horizon.
+    """
+    acs = [ln.ac for ln in learners]
+    if len({ac.horizon for ac in acs}) != 1 or any(ln.noise is None for ln in learners):
+        raise ValueError("joint imagination needs one horizon and pre-drawn noise for every learner")
+    frozen_all = [m for ac in acs for m in (ac.value, ac.slow_value)]
+    frozen_all += [m for ln in learners for m in ln.frozen_modules]
+    with frozen(rssm, *frozen_all):
+        trajs = imagine_jointly(rssm, start, learners)
+        rewards = [ln.reward_fn(traj) for ln, traj in zip(learners, trajs, strict=True)]  # (H, N) each
+        parts = [ln.ac.actor_loss(traj, r, ln.goal) for ln, traj, r in zip(learners, trajs, rewards, strict=True)]
+    for ac in acs:
+        ac.actor_opt.zero_grad(set_to_none=True)
+    torch.stack([p[0] for p in parts]).sum().backward()
+    actor_norms = [nn.utils.clip_grad_norm_(ac.actor.parameters(), ac.clip, foreach=True) for ac in acs]
+    for ac in acs:
+        ac.actor_opt.step()
+    value_losses = [ln.ac.value_loss(traj, p[1], p[2], ln.goal) for ln, traj, p in zip(learners, trajs, parts,
+                                                                                        strict=True)]
+    for ac in acs:
+        ac.value_opt.zero_grad(set_to_none=True)
+    torch.stack(value_losses).sum().backward()
+    value_norms = [nn.utils.clip_grad_norm_(ac.value.parameters(), ac.clip, foreach=True) for ac in acs]
+    out = []
+    for i, ac in enumerate(acs):
+        ac.value_opt.step()
+        ac.after_step()
+        out.append((_metrics(parts[i][0], value_losses[i], rewards[i], parts[i][1], trajs[i], actor_norms[i],
+                             value_norms[i]), _detach(trajs[i])))
+    return out

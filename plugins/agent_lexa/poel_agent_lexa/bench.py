@@ -6,15 +6,20 @@ second of a whole run (env step + acting + the update share of every
 ``run.train_every`` steps), peak memory and replay bytes per stored step
 (measured on a real episode, with the projection to one million steps).
 
-``--compare`` also times the naive reference on the same batch: the ensemble
-one head at a time, gradients filling the frozen modules' weights during
-imagination, convs in the default layout. Both paths compute the same
-losses (checked and reported), so the speed-up changes nothing learned.
+``--compare`` also times the reference path (``agent.fast=false``: plain
+eager PyTorch, the ensemble one head at a time, per-parameter optimizers,
+gradients filling the frozen modules' weights, the explorer and the achiever
+imagined one after the other, convs in the default layout) on the same batch,
+and a short whole run of the real training loop with each path. Both paths
+compute the same losses (checked and reported), so the speed-up changes
+nothing learned.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import resource
 import statistics
@@ -29,7 +34,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch", type=int, default=16, help="batch size B (default: 16)")
     p.add_argument("--length", type=int, default=50, help="sequence length T (default: 50)")
     p.add_argument("--repeats", type=int, default=3, help="timed updates per measurement (default: 3)")
-    p.add_argument("--compare", action="store_true", help="also time the naive reference and check equal losses")
+    p.add_argument("--compare", action="store_true",
+                   help="also time the reference path (agent.fast=false), update and whole run, and check equal losses")
+    p.add_argument("--run-steps", type=int, default=1000,
+                   help="env steps after prefill of each short whole run with --compare (default: 1000)")
     p.add_argument("--precision", default=None, help="auto, fp32 or bf16 (default: the preset's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -46,15 +54,8 @@ def _median_time(fn: Callable[[], Any], repeats: int) -> float:
 
 
 def _set_naive(naive: bool, agent: Any) -> None:
-    from . import behavior, nets
-
-    behavior.FREEZE = not naive
-    nets.CHANNELS_LAST = not naive
-    nets.DECONV_AS_MATMUL = not naive
-    for term in agent.terms.values():
-        net = getattr(term, "net", None)
-        if net is not None and hasattr(net, "naive"):
-            net.naive = naive
+    """Switch a live agent between the reference path and the fast path (what ``agent.fast`` chooses)."""
+    agent.set_fast(not naive)
 
 
 def _batch(spec: Any, b: int, t: int, device: str) -> dict[str, Any]:
@@ -99,6 +100,53 @@ def _env_timing(sim: str, cfg: dict[str, Any], agent: Any, steps: int = 30) -> t
         return t_env / steps, t_act / steps, replay.bytes_per_step()
     finally:
         env.close()
+
+
+def _eval_timing(sim: str, cfg: dict[str, Any], agent: Any, goals: int = 2) -> float:
+    """Seconds per goal of the goal evaluation (goal observation + one episode from home)."""
+    from poel_core.goals import goal_suite
+    from poel_core.run.evaluate import goal_observation, run_goal_episode
+    from poel_core.run.loop import make_env
+
+    env = make_env(sim, cfg)
+    try:
+        t = time.perf_counter()
+        for i, goal in enumerate(goal_suite(env.scene)[:goals]):
+            run_goal_episode(env, agent, goal, goal_observation(env, goal), seed=i)
+        return (time.perf_counter() - t) / goals
+    finally:
+        env.close()
+
+
+def whole_run(sim: str, preset: str, overrides: list[str], steps: int) -> dict[str, float]:
+    """Env steps per second of the real training loop after prefill (``steps`` of them, no evaluation).
+
+    The rate is taken from the run's own ``perf/env_steps_per_s`` log rows,
+    weighted by their length, skipping the first row after prefill (the
+    pretraining updates); the final evaluation is not part of it.
+    """
+    import tempfile
+
+    from poel_core.run.config import resolve_config
+    from poel_core.run.loop import RunOptions, run
+
+    cfg = resolve_config("lexa", preset, overrides)
+    prefill, log_every = int(cfg["run"]["prefill"]), max(steps // 8, 1)
+    total = prefill + steps
+    extra = [f"run.log_every={log_every}", "run.eval_every=0", "run.eval_goals=['posture_home']",
+             f"run.checkpoint_every={total}", f"run.steps={total}"]
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):  # stdout: the JSON
+        t = time.perf_counter()
+        run(RunOptions(sim=sim, agent="lexa", preset=preset, steps=total, logdir=tmp, progress=False,
+                       overrides=list(overrides) + extra))
+        wall = time.perf_counter() - t
+        rows = [json.loads(line) for line in open(f"{tmp}/metrics.jsonl")]
+    timed = [r for r in rows if "perf/env_steps_per_s" in r and r["step"] > prefill + log_every]
+    last, seconds = prefill + log_every, 0.0
+    for r in timed:
+        seconds += (r["step"] - last) / r["perf/env_steps_per_s"]
+        last = r["step"]
+    return {"run_env_steps_per_s": (last - prefill - log_every) / seconds if seconds else 0.0, "run_wall_s": wall}
 
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
@@ -154,12 +202,12 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                               "threads": torch.get_num_threads(),
                               "parameters": {"world_model": sum(p.numel() for p in agent.wm.parameters()),
                                              "total": _count(agent)}}
-    if args.compare:  # first, before the allocator is tuned: the naive reference is plain PyTorch
+    if args.compare:  # first, before the allocator is tuned: the reference is plain PyTorch
         precision = agent.precision
         agent.precision = "fp32"
         _set_naive(True, agent)
         naive = full()
-        result["naive_full_update_s"] = _median_time(full, args.repeats)
+        result["reference_full_update_s"] = _median_time(full, args.repeats)
         agent.precision = precision
     result["keep_freed_memory"] = keep_memory and args.device == "cpu" and keep_freed_memory()
     _set_naive(False, agent)
@@ -177,16 +225,28 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         agent.precision = precision
         agent.load_state_dict(state0)
         fast = full()
-        result["speedup"] = result["naive_full_update_s"] / result["full_update_s"]
-        result["fp32_fast_vs_naive_max_rel_diff"] = _max_rel(same, naive)
+        result["speedup"] = result["reference_full_update_s"] / result["full_update_s"]
+        result["fp32_fast_vs_reference_max_rel_diff"] = _max_rel(same, naive)
         result[f"{precision}_vs_fp32_rel_diff"] = {k: round(v, 5) for k, v in _rel(fast, naive).items()
                                                    if "grad" not in k}
     t_env, t_act, bytes_per_step = _env_timing(args.sim, cfg, agent)
     every = cfg["run"]["train_every"]
     result["sim"] = args.sim
+    result["train_every"] = every
     result["env_step_s"] = t_env
     result["act_s"] = t_act
-    result["run_env_steps_per_s"] = 1.0 / (t_env + t_act + result["full_update_s"] / every)
+    result["eval_s_per_goal"] = _eval_timing(args.sim, cfg, agent)
+    result["projected_env_steps_per_s"] = 1.0 / (t_env + t_act + result["full_update_s"] / every)
+    if args.compare and mode == "state":  # a whole run of the paper preset is minutes per path
+        base = list(args.set) + [f"replay.batch={args.batch}", f"replay.length={args.length}"]
+        ref = whole_run(args.sim, args.config, base + ["agent.fast=false"], args.run_steps)
+        new = whole_run(args.sim, args.config, base + ["agent.fast=true"], args.run_steps)
+        result["reference_run_env_steps_per_s"] = ref["run_env_steps_per_s"]
+        result["run_env_steps_per_s"] = new["run_env_steps_per_s"]
+        result["run_speedup"] = new["run_env_steps_per_s"] / max(ref["run_env_steps_per_s"], 1e-9)
+        # how much of the bare env speed the training loop keeps
+        result["run_fraction_of_env_speed"] = new["run_env_steps_per_s"] * t_env
+        result["reference_run_fraction_of_env_speed"] = ref["run_env_steps_per_s"] * t_env
     result["replay_bytes_per_step"] = bytes_per_step
     result["replay_gb_per_million_steps"] = bytes_per_step * 1e6 / 1e9
     result["peak_memory_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -98,9 +98,12 @@ class Actor(nn.Module):
         return torch.tanh(mean), 2 * torch.sigmoid(std / 2) + 0.1
 
     @staticmethod
-    def sample(mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
-        """Reparameterised sample kept in [-1, 1]; the clip passes the gradient straight through."""
-        x = mean + std * torch.randn_like(mean)
+    def sample(mean: torch.Tensor, std: torch.Tensor, noise: torch.Tensor | None = None) -> torch.Tensor:
+        """Reparameterised sample kept in [-1, 1]; the clip passes the gradient straight through.
+
+        ``noise``: the standard normal draw (same shape as ``mean``), when drawn beforehand.
+        """
+        x = mean + std * (torch.randn_like(mean) if noise is None else noise)
         return x + (x.clamp(-0.999, 0.999) - x).detach()
 
     @staticmethod

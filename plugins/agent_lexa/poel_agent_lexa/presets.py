@@ -18,6 +18,7 @@ _AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1
 
 PAPER_AGENT: dict[str, Any] = {
     "threads": 2,
+    "fast": True,  # fused optimizers, explorer and achiever in one rollout; false: the plain reference path
     "precision": "auto",  # auto (bf16 where the hardware has it) | fp32 | bf16 (autocast)
     "keep_freed_memory": True,  # on CPU, glibc reuses freed blocks instead of unmapping them (memory.py)
     "achieve_every": 2,  # every 2nd training episode is an achiever episode

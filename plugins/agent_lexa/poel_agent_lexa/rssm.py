@@ -14,6 +14,9 @@ from torch.nn import functional as F
 
 State = dict[str, torch.Tensor]
 
+#: False: the plain reference (per-step input projections, masks applied at every step, three-op GRU blend).
+FAST = True
+
 
 class LayerNormGRUCell(nn.Module):
     """The GRU of DreamerV2: one fused linear, LayerNorm, update gate biased towards keeping."""
@@ -30,6 +33,8 @@ class LayerNormGRUCell(nn.Module):
         reset = torch.sigmoid(reset)
         cand = torch.tanh(reset * cand)
         update = torch.sigmoid(update - 1)
+        if FAST:
+            return torch.lerp(h, cand, update)  # h + u (c - h): one kernel for the same blend
         return update * cand + (1 - update) * h
 
 
@@ -61,12 +66,19 @@ class RSSM(nn.Module):
     def feat(state: State) -> torch.Tensor:
         return torch.cat([state["stoch"], state["deter"]], -1)
 
-    def img_step(self, prev: State, action: torch.Tensor, sample: bool = True) -> State:
-        """Prior of the next state from the previous state and action: (N, ...) -> (N, ...)."""
+    def img_step(self, prev: State, action: torch.Tensor, sample: bool = True,
+                 noise: torch.Tensor | None = None) -> State:
+        """Prior of the next state from the previous state and action: (N, ...) -> (N, ...).
+
+        ``noise`` (N, S): the standard normal draw of the sample, when the caller drew it beforehand.
+        """
         x = F.elu(self.img_in(torch.cat([prev["stoch"], action], -1)))
         deter = self.cell(x, prev["deter"])
         mean, std = _gaussian(self.img_out(deter))
-        stoch = mean + std * torch.randn_like(std) if sample else mean
+        if not sample:
+            stoch = mean
+        else:
+            stoch = mean + std * (torch.randn_like(std) if noise is None else noise)
         return {"mean": mean, "std": std, "stoch": stoch, "deter": deter}
 
     def obs_step(self, prev: State, action: torch.Tensor, embed: torch.Tensor,
@@ -87,10 +99,49 @@ class RSSM(nn.Module):
         b, t = embed.shape[:2]
         state = state or self.initial(b, embed.device)
         posts, priors = [], []
+        if FAST:
+            return self._observe_fast(embed, action, is_first, state)
         for i in range(t):
             keep = (1.0 - is_first[:, i].float()).unsqueeze(-1)  # (B, 1)
             state = {k: v * keep for k, v in state.items()}
             post, prior = self.obs_step(state, action[:, i] * keep, embed[:, i])
+            posts.append(post)
+            priors.append(prior)
+            state = post
+        stack = lambda xs: {k: torch.stack([x[k] for x in xs], 1) for k in xs[0]}  # noqa: E731
+        return stack(posts), stack(priors)
+
+    def _observe_fast(self, embed: torch.Tensor, action: torch.Tensor, is_first: torch.Tensor,
+                      state: State) -> tuple[State, State]:
+        """``observe`` with the sequence-wide work taken out of the loop; the same numbers.
+
+        The embedding's share of the posterior layer, ``W_e e_t + b`` (B, T, H), and the
+        action's share of the prior input, ``W_a a_t + b`` (B, T, H), are computed for
+        all T at once (the first layers are linear in the concatenated input), and the
+        reset masks are applied only at steps where some window starts an episode
+        (one check for the batch; replay windows start episodes only at t = 0).
+        """
+        b, t = embed.shape[:2]
+        s, d = self.stoch, self.deter
+        keep = 1.0 - is_first.float()  # (B, T)
+        reset_at = set(torch.nonzero(is_first.any(0)).flatten().tolist())
+        action = action * keep.unsqueeze(-1)
+        w_in, w_post = self.img_in.weight, self.obs_out[0].weight
+        act_part = F.linear(action, w_in[:, s:], self.img_in.bias)  # (B, T, H)
+        emb_part = F.linear(embed, w_post[:, d:], self.obs_out[0].bias)  # (B, T, H)
+        w_in_s, w_post_d = w_in[:, :s], w_post[:, :d]
+        posts, priors = [], []
+        for i in range(t):
+            if i in reset_at:
+                k = keep[:, i].unsqueeze(-1)  # (B, 1)
+                state = {key: v * k for key, v in state.items()}
+            x = F.elu(torch.addmm(act_part[:, i], state["stoch"], w_in_s.t()))
+            deter = self.cell(x, state["deter"])
+            mean, std = _gaussian(self.img_out(deter))
+            prior = {"mean": mean, "std": std, "stoch": mean + std * torch.randn_like(std), "deter": deter}
+            h = F.elu(torch.addmm(emb_part[:, i], deter, w_post_d.t()))
+            mean, std = _gaussian(self.obs_out[2](h))
+            post = {"mean": mean, "std": std, "stoch": mean + std * torch.randn_like(std), "deter": deter}
             posts.append(post)
             priors.append(prior)
             state = post

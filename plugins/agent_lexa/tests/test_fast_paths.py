@@ -44,25 +44,92 @@ def test_bench_agent_reports_equal_losses_and_every_figure():
     import subprocess
 
     out = subprocess.run([sys.executable, "-m", "poel_core", "bench", "agent", "--config", "smoke", "--compare",
-                          "--repeats", "1", "--batch", "4", "--length", "10", "--json"],
+                          "--repeats", "1", "--batch", "4", "--length", "10", "--run-steps", "40", "--json"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout)
-    assert result["fp32_fast_vs_naive_max_rel_diff"] < 1e-4  # the fast path changes no loss
-    for key in ("naive_full_update_s", "full_update_s", "wm_update_s", "imagined_steps_per_s", "run_env_steps_per_s",
+    assert result["fp32_fast_vs_reference_max_rel_diff"] < 1e-4  # the fast path changes no loss
+    for key in ("reference_full_update_s", "full_update_s", "wm_update_s", "imagined_steps_per_s",
+                "run_env_steps_per_s", "reference_run_env_steps_per_s", "env_step_s", "act_s", "eval_s_per_goal",
                 "peak_memory_mb", "replay_bytes_per_step"):
         assert result[key] > 0, key
-    assert result["speedup"] == pytest.approx(result["naive_full_update_s"] / result["full_update_s"])
+    assert result["speedup"] == pytest.approx(result["reference_full_update_s"] / result["full_update_s"])
+    assert result["run_speedup"] == pytest.approx(result["run_env_steps_per_s"]
+                                                  / result["reference_run_env_steps_per_s"])
+    assert 0 < result["run_fraction_of_env_speed"] < 1
+
+
+def test_native_bf16_is_read_from_the_cpu_flags_not_from_onednn():
+    from poel_agent_lexa.agent import cpu_has_native_bf16
+
+    avx512 = "processor\t: 0\nflags\t\t: fpu sse avx2 avx512f avx512bw avx512vl\n"
+    assert cpu_has_native_bf16(avx512) is False  # oneDNN emulates bf16 here: slower than fp32
+    assert cpu_has_native_bf16(avx512.replace("avx512vl", "avx512vl avx512_bf16")) is True
+    assert cpu_has_native_bf16(avx512.replace("avx512vl", "amx_tile amx_bf16")) is True
 
 
 def test_precision_auto_follows_the_hardware_and_bad_names_fail():
-    from poel_agent_lexa.agent import resolve_precision
+    from poel_agent_lexa.agent import cpu_has_native_bf16, resolve_precision
 
     from poel_core.errors import ConfigError
 
     cpu = torch.device("cpu")
-    native = torch.ops.mkldnn._is_mkldnn_bf16_supported()
-    assert resolve_precision("auto", cpu) == ("bf16" if native else "fp32")
+    assert resolve_precision("auto", cpu) == ("bf16" if cpu_has_native_bf16() else "fp32")
     assert resolve_precision("fp32", cpu) == "fp32" and resolve_precision("bf16", cpu) == "bf16"
     with pytest.raises(ConfigError, match="auto, fp32, bf16"):
         resolve_precision("fp16", cpu)
+
+
+def _agent(fast: bool, preset: str = "cpu", seed: int = 0):
+    from poel_agent_lexa.agent import LexaAgent
+
+    from poel_core.agent import EnvSpec
+    from poel_core.run.config import resolve_config
+
+    cfg = resolve_config("lexa", preset, ["replay.batch=4", "replay.length=10", f"agent.fast={str(fast).lower()}",
+                                          "agent.imag_starts=0"])
+    obs = {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}
+    spec = EnvSpec("state", obs, 5, 50, ("red_cube", "green_cube", "blue_cube"))
+    return LexaAgent(spec, cfg, seed=seed), spec
+
+
+@pytest.mark.parametrize("preset", ["cpu", "smoke"])  # observation and temporal achiever rewards
+def test_fast_path_updates_like_the_reference_path(preset):
+    """Three updates each: the joint rollout, fused optimizers and hoisted projections change no number."""
+    from poel_agent_lexa import bench
+
+    from poel_core.reward import RewardContext
+
+    ctx = RewardContext(object_names=("red_cube", "green_cube", "blue_cube"))
+    losses, params = {}, {}
+    for fast in (False, True):
+        agent, spec = _agent(fast, preset)
+        batch = bench._batch(spec, 4, 10, "cpu")
+        batch["is_first"][2, 6] = True  # an episode start inside a window: the masks must still apply
+        losses[fast] = [agent.update_on(batch, ctx) for _ in range(3)]
+        params[fast] = torch.cat([p.detach().flatten() for p in agent.achiever.actor.parameters()])
+    for ref, new in zip(losses[False], losses[True], strict=True):
+        assert ref.keys() == new.keys()
+        for key in ref:
+            assert new[key] == pytest.approx(ref[key], rel=1e-4, abs=1e-6), key
+    assert torch.allclose(params[False], params[True], atol=1e-5)
+    agent.set_fast(False)  # module-level switches back for the other tests
+    agent.set_fast(True)
+
+
+def test_joint_imagination_gives_each_actor_only_its_own_gradient():
+    from poel_agent_lexa.behavior import Learner, draw_noise, imagine_jointly
+
+    agent, _ = _agent(True)
+    rssm = agent.wm.rssm
+    start = rssm.initial(6, "cpu")
+    goal = torch.randn(6, agent.wm.embed_dim)
+    learners = [Learner(agent.explorer, lambda t: t["feat"].sum((0, 2))[None], None, (),
+                        draw_noise(15, 6, 5, rssm.stoch, torch.device("cpu"))),
+                Learner(agent.achiever, lambda t: t["feat"].sum((0, 2))[None], goal, (),
+                        draw_noise(15, 6, 5, rssm.stoch, torch.device("cpu")))]
+    explorer_traj, achiever_traj = imagine_jointly(rssm, start, learners)
+    assert explorer_traj["feat"].shape == (16, 6, rssm.feat_dim) and achiever_traj["action"].shape == (15, 6, 5)
+    explorer_traj["feat"].sum().backward()
+    assert all(p.grad is None or not p.grad.any() for p in agent.achiever.actor.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.explorer.actor.parameters())
