@@ -66,7 +66,8 @@ def _demo(args: argparse.Namespace) -> int:
     spec = LaunchSpec(sim=args.sim, agent="lexa", preset=args.config, method="poel", purpose=args.purpose,
                       detector=args.detector, interpreter=args.interpreter, steps=args.steps, logdir=args.logdir,
                       resume=(Path(args.logdir) / "run.json").exists(),
-                      overrides=[f"run.eval_every={max(args.steps // 2, 1)}", "run.checkpoint_every=500"])
+                      overrides=[f"run.eval_every={max(args.steps // 2, 1)}", "run.eval_episodes=1",
+                                 "run.checkpoint_every=500"])
     launch(spec)
     groups = collect([args.logdir])
     rows = results_table(groups)

@@ -31,12 +31,16 @@ _BASE: dict[str, dict[str, Any]] = {
                 "keep_checkpoints": 2, "time_limit": 0},
         "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
     },
+    # cpu: one update of a 32 x 24 batch every 10 env steps, the replay ratio of LEXA's 16 x 24 every 5
+    # with half the updates (an update costs about the same at 16 or 32 rows: it is bound by the
+    # number of small ops, not by arithmetic); the 100,000-step learning curve is no worse
+    # (docs/results/bench-agent.md). Evaluations: 3 episodes per goal every 10,000 steps.
     "cpu": {
         "env": {"obs_mode": "state", "episode_length": 50, "action_repeat": 1, "init": "home"},
-        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 5, "eval_every": 4000,
-                "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
+        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 10, "eval_every": 10_000,
+                "eval_episodes": 3, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
                 "keep_checkpoints": 2, "time_limit": 0},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 16, "length": 24},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},

@@ -31,13 +31,16 @@ from typing import Any
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", default="paper", help="preset (default: paper)")
     p.add_argument("--sim", default="pybullet", help="simulator for env-step timing (default: pybullet)")
-    p.add_argument("--batch", type=int, default=16, help="batch size B (default: 16)")
-    p.add_argument("--length", type=int, default=50, help="sequence length T (default: 50)")
+    p.add_argument("--batch", type=int, default=None, help="batch size B (default: the preset's replay.batch)")
+    p.add_argument("--length", type=int, default=None, help="sequence length T (default: the preset's replay.length)")
     p.add_argument("--repeats", type=int, default=3, help="timed updates per measurement (default: 3)")
     p.add_argument("--compare", action="store_true",
                    help="also time the reference path (agent.fast=false), update and whole run, and check equal losses")
     p.add_argument("--run-steps", type=int, default=1000,
                    help="env steps after prefill of each short whole run with --compare (default: 1000)")
+    p.add_argument("--reference-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="extra overrides of the reference path's whole run only, e.g. an older schedule "
+                        "(run.train_every=5 with replay.batch=16)")
     p.add_argument("--precision", default=None, help="auto, fp32 or bf16 (default: the preset's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -159,6 +162,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     from .agent import LexaAgent
     from .memory import keep_freed_memory
 
+    preset = resolve_config("lexa", args.config, args.set)
+    args.batch = args.batch or int(preset["replay"]["batch"])
+    args.length = args.length or int(preset["replay"]["length"])
     overrides = list(args.set) + [f"replay.batch={args.batch}", f"replay.length={args.length}"]
     if args.precision:
         overrides.append(f"agent.precision={args.precision}")
@@ -239,8 +245,10 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     result["projected_env_steps_per_s"] = 1.0 / (t_env + t_act + result["full_update_s"] / every)
     if args.compare and mode == "state":  # a whole run of the paper preset is minutes per path
         base = list(args.set) + [f"replay.batch={args.batch}", f"replay.length={args.length}"]
-        ref = whole_run(args.sim, args.config, base + ["agent.fast=false"], args.run_steps)
+        ref = whole_run(args.sim, args.config, base + ["agent.fast=false"] + list(args.reference_set),
+                        args.run_steps)
         new = whole_run(args.sim, args.config, base + ["agent.fast=true"], args.run_steps)
+        result["reference_run_overrides"] = ["agent.fast=false"] + list(args.reference_set)
         result["reference_run_env_steps_per_s"] = ref["run_env_steps_per_s"]
         result["run_env_steps_per_s"] = new["run_env_steps_per_s"]
         result["run_speedup"] = new["run_env_steps_per_s"] / max(ref["run_env_steps_per_s"], 1e-9)
