@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import difflib
 import json
+import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -37,9 +38,17 @@ def _parse(raw: str, like: Any, key: str) -> Any:
         raise ConfigError(f"config key {key!r} expects true/false, got {raw!r}", f"use {key}=true or {key}=false")
     if isinstance(like, (int, float)) and not isinstance(like, bool):
         try:
-            return type(like)(float(raw)) if isinstance(like, int) and float(raw).is_integer() else float(raw)
+            value = float(raw)
         except ValueError:
             raise ConfigError(f"config key {key!r} expects a number, got {raw!r}", f"use {key}=<number>") from None
+        if not math.isfinite(value):
+            raise ConfigError(f"config key {key!r} must be a finite number, got {raw!r}", f"use {key}=<number>")
+        if isinstance(like, int):
+            if not value.is_integer():
+                raise ConfigError(f"config key {key!r} expects a whole number, got {raw!r}",
+                                  f"use {key}=<integer>")
+            return int(value)
+        return value
     if isinstance(like, (list, tuple)):
         try:
             value = json.loads(raw)

@@ -69,6 +69,9 @@ def _print_eval(result: dict) -> None:
 def _eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run directory written by 'poel run'")
     p.add_argument("--episodes", type=int, default=1, help="episodes per goal (default: 1)")
+    p.add_argument("--start", default=None, metavar="OBJECT",
+                   help="start every episode near this cube (e.g. blue_cube) instead of home, to measure what "
+                        "near-object training starts do to the achiever")
     p.add_argument("--device", default="cpu")
     p.add_argument("--json", action="store_true", help="print JSON")
 
@@ -76,11 +79,12 @@ def _eval_args(p: argparse.ArgumentParser) -> None:
 def _eval(args: argparse.Namespace) -> int:
     from ..run import evaluate_run
 
-    result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device)
+    result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device, start=args.start)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{result['run']}: {result['agent']} on {result['sim']}, {result['checkpoint']} (env step {result['step']})")
+    print(f"{result['run']}: {result['agent']} on {result['sim']}, {result['checkpoint']} (env step {result['step']}), "
+          f"{result['episodes']} episode(s) per goal from {result['start']}")
     print(output.table(["goal", "success"], [[k, f"{v:.2f}"] for k, v in result["goals"].items()]))
     print()
     _print_eval(result)

@@ -31,16 +31,16 @@ _BASE: dict[str, dict[str, Any]] = {
                 "keep_checkpoints": 2, "time_limit": 0},
         "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
     },
-    # cpu: one update of a 32 x 24 batch every 10 env steps, the replay ratio of LEXA's 16 x 24 every 5
-    # with half the updates (an update costs about the same at 16 or 32 rows: it is bound by the
-    # number of small ops, not by arithmetic); the 100,000-step learning curve is no worse
-    # (docs/results/bench-agent.md). Evaluations: 3 episodes per goal every 10,000 steps.
+    # cpu: LEXA's one update every 5 env steps at 16 x 24. One 32 x 24 update every 10 steps (the same
+    # replay ratio, half the updates) runs 2.3x faster but reached reaching 0.00 where this schedule
+    # reached 0.33 (docs/results/bench-agent.md), so it is an option (--set run.train_every=10
+    # --set replay.batch=32), not the default. Evaluations: 3 episodes per goal every 10,000 steps.
     "cpu": {
         "env": {"obs_mode": "state", "episode_length": 50, "action_repeat": 1, "init": "home"},
-        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 10, "eval_every": 10_000,
+        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 5, "eval_every": 10_000,
                 "eval_episodes": 3, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
                 "keep_checkpoints": 2, "time_limit": 0},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 16, "length": 24},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},
@@ -100,9 +100,19 @@ def validate(cfg: Mapping[str, Any]) -> None:
         )
     if run["prefill"] < env["episode_length"]:
         raise ConfigError("run.prefill must cover at least one episode", f"set run.prefill>={env['episode_length']}")
-    for key in ("train_every", "checkpoint_every", "log_every"):
+    for key in ("steps", "train_every", "checkpoint_every", "log_every", "eval_episodes", "keep_checkpoints"):
         if run[key] <= 0:
-            raise ConfigError(f"run.{key} must be positive", f"set run.{key}=<steps>")
+            raise ConfigError(f"run.{key} must be positive, got {run[key]}", f"set run.{key}=<a positive number>")
+    for key in ("prefill", "pretrain", "eval_every", "time_limit"):
+        if run[key] < 0:
+            raise ConfigError(f"run.{key} must not be negative, got {run[key]}", f"set run.{key}=0 or more")
+    if replay["batch"] < 1:
+        raise ConfigError(f"replay.batch must be at least 1, got {replay['batch']}", "set replay.batch=16, say")
+    if replay["length"] < 2:
+        raise ConfigError(f"replay.length must be at least 2 (a step and its successor), got {replay['length']}",
+                          "set replay.length=24, say")
+    if replay["capacity"] < replay["length"]:
+        raise ConfigError(f"replay.capacity {replay['capacity']} holds less than one window", "raise replay.capacity")
 
 
 def differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..goals import CATEGORIES, Goal, goal_suite
 from ..state import SimState
 
@@ -25,9 +26,14 @@ def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
 
 
 def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np.ndarray], seed: int,
-                     action_repeat: int = 1) -> bool:
-    """One evaluation episode from home; True when the final state achieves ``goal``."""
-    obs, info = env.reset(seed=seed)
+                     action_repeat: int = 1, start: str | None = None) -> bool:
+    """One evaluation episode; True when the final state achieves ``goal``.
+
+    ``start``: None for the arm's home pose (the goal suite's start), or an
+    object name for a start near it (to measure what near-object starts,
+    POEL's and ALAN*'s training starts, do to the achiever).
+    """
+    obs, info = env.reset(seed=seed, options={"init": "near", "object": start} if start else None)
     state = None
     for _ in range(env.episode_length):
         action, state = agent.act(obs, state, mode="eval", goal=goal_obs)
@@ -65,15 +71,32 @@ def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal]) -> dict[str,
     return out
 
 
-def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (), seed: int = 0,
-             action_repeat: int = 1) -> dict[str, Any]:
-    """Success per goal (mean over ``episodes``) and per category; ``names`` limits the goals."""
+def select_goals(scene: Any, names: Iterable[str] = ()) -> list[Goal]:
+    """The goals of the suite named in ``names`` (all when empty); a name that is no goal is an error."""
+    if isinstance(names, str):
+        raise ConfigError(f"run.eval_goals is the string {names!r}, not a list of goal names",
+                          'write a JSON list, e.g. run.eval_goals=["posture_home","reach_blue"]')
     wanted = set(names)
-    goals = [g for g in goal_suite(env.scene) if not wanted or g.name in wanted]
+    suite = goal_suite(scene)
+    unknown = sorted(wanted - {g.name for g in suite})
+    if unknown:
+        raise ConfigError(f"unknown goals in run.eval_goals: {', '.join(unknown)}",
+                          "'poel goals list' names the 24 goals")
+    return [g for g in suite if not wanted or g.name in wanted]
+
+
+def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (), seed: int = 0,
+             action_repeat: int = 1, start: str | None = None) -> dict[str, Any]:
+    """Success per goal (mean over ``episodes``) and per category; ``names`` limits the goals.
+
+    ``start``: see :func:`run_goal_episode` (None: from home, as the goal suite assumes).
+    """
+    goals = select_goals(env.scene, names)
     per_goal: dict[str, float] = {}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
-        wins = [run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat)
-                for k in range(episodes)]
+        wins = [run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
+                                 start=start) for k in range(episodes)]
         per_goal[goal.name] = float(np.mean(wins))
-    return {"episodes": episodes, "goals": per_goal, "categories": summarise(per_goal, goals)}
+    return {"episodes": episodes, "start": start or "home", "goals": per_goal,
+            "categories": summarise(per_goal, goals)}

@@ -26,7 +26,7 @@ from ..errors import ConfigError, PoelError
 from ..reward import RewardContext
 from . import checkpoint, metrics
 from .config import resolve_config
-from .evaluate import evaluate
+from .evaluate import evaluate, select_goals
 from .replay import Replay
 from .rundir import RunDir
 
@@ -141,18 +141,36 @@ def _main_losses(values: Mapping[str, float], keys: Sequence[str]) -> dict[str, 
 
 
 def run(opts: RunOptions) -> dict[str, Any]:
-    """Train (or continue) one run; returns the final evaluation."""
+    """Train (or continue) one run; returns the final evaluation.
+
+    The run directory's lock is held throughout, so two processes never write one run.
+    """
     cfg = dict(opts.config) if opts.config is not None else resolve_config(opts.agent, opts.preset, opts.overrides)
+    if isinstance(opts.steps, bool) or not isinstance(opts.steps, int) or opts.steps <= 0:
+        raise ConfigError(f"--steps {opts.steps} trains nothing", "give a positive whole number of env steps")
     rd = RunDir(opts.logdir)
+    with rd.lock():
+        return _run_locked(opts, cfg, rd)
+
+
+def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, Any]:
     meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
-    resumed = rd.prepare(meta, opts.resume)
+    if opts.resume:
+        rd.prepare(meta, True)  # a missing or different run fails before any work
+    # env and agent first: a config the agent refuses fails before a new run directory is written
+    env = make_env(opts.sim, cfg)
+    try:
+        select_goals(env.scene, cfg["run"]["eval_goals"])  # a bad goal list fails now, not after training
+        spec = EnvSpec.from_env(env)
+        agent = make_agent(opts.agent, spec, cfg, opts.device, opts.seed)
+        resumed = rd.prepare(meta, opts.resume)
+    except BaseException:
+        env.close()
+        raise
+    names = spec.object_names
     for cb in opts.callbacks:  # e.g. save the purpose interpretation beside run.json
         if hasattr(cb, "on_start"):
             cb.on_start(rd)
-    env = make_env(opts.sim, cfg)
-    spec = EnvSpec.from_env(env)
-    names = spec.object_names
-    agent = make_agent(opts.agent, spec, cfg, opts.device, opts.seed)
     run_cfg, env_cfg, rep_cfg = cfg["run"], cfg["env"], cfg["replay"]
     replay = Replay(rd.replay, rep_cfg["capacity"], rep_cfg["on_disk"])
     rng = np.random.default_rng(opts.seed)
@@ -303,8 +321,10 @@ def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
 
 
 def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
-                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Evaluate the latest checkpoint of a run directory on the goal suite."""
+                 progress: Callable[[str], None] | None = None, start: str | None = None) -> dict[str, Any]:
+    """Evaluate the latest checkpoint of a run directory on the goal suite (from home, or near ``start``)."""
+    if episodes < 1:
+        raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
     rd = RunDir(logdir)
     meta = rd.read()
     cfg = meta["config"]
@@ -316,8 +336,11 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
         agent.load_state_dict(state["agent"])
+        cubes = [c.name for c in env.scene.cubes]
+        if start is not None and start not in cubes:
+            raise ConfigError(f"--start {start!r} is not a cube of the scene", f"choose one of: {', '.join(cubes)}")
         result = evaluate(env, agent, episodes, cfg["run"]["eval_goals"], seed=20_000,
-                          action_repeat=int(cfg["env"]["action_repeat"]))
+                          action_repeat=int(cfg["env"]["action_repeat"]), start=start)
     finally:
         env.close()
     return {"run": str(rd.path), "checkpoint": path.name, "step": step, "sim": meta["sim"], "agent": meta["agent"],

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from ..errors import ConfigError, PoelError
 from .config import differences
 
 RUN_FILE = "run.json"
+LOCK_FILE = ".lock"
 
 
 class RunDir:
@@ -61,6 +63,40 @@ class RunDir:
     def exists(self) -> bool:
         return self.run_file.exists()
 
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the directory's exclusive write lock; a second writer fails at once, naming the holder.
+
+        ``flock`` on ``RUN/.lock``: the kernel releases it when the holding
+        process dies, however it dies, so a stale lock never needs clearing.
+        Where ``fcntl`` does not exist (Windows) runs go unlocked.
+        """
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX
+            yield
+            return
+        if self.path.exists() and not self.path.is_dir():
+            raise ConfigError(f"--logdir {self.path} is a file, not a directory", "choose another --logdir")
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create run directory {self.path}: {exc.strerror}",
+                              "choose a --logdir you can write to") from None
+        fd = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "another process"
+                raise ConfigError(f"run directory {self.path} is in use by PID {holder}",
+                                  "wait for that run to end (or stop it), or choose another --logdir") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+            yield
+        finally:
+            os.close(fd)  # closing the descriptor releases the lock
+
     def read(self) -> dict[str, Any]:
         """The recorded run description (``sim``, ``agent``, ``seed``, ``config``)."""
         if not self.exists():
@@ -72,6 +108,9 @@ class RunDir:
 
     def prepare(self, meta: Mapping[str, Any], resume: bool) -> bool:
         """Create or check the directory for ``meta``; returns True when an existing run continues."""
+        if resume and not self.exists():
+            raise ConfigError(f"--resume: {self.path} holds no run to continue",
+                              "check the --logdir, or leave out --resume to start a new run there")
         if self.exists():
             if not resume:
                 raise ConfigError(f"run directory {self.path} already holds a run",
@@ -83,7 +122,7 @@ class RunDir:
                     "resume with the original options, or choose another --logdir",
                 )
             return True
-        if self.path.exists() and any(self.path.iterdir()):
+        if self.path.exists() and any(p.name != LOCK_FILE for p in self.path.iterdir()):
             raise ConfigError(f"{self.path} exists and is not a poel run directory", "choose another --logdir")
         self.path.mkdir(parents=True, exist_ok=True)
         tmp = self.run_file.with_suffix(".tmp")

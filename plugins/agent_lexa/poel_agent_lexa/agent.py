@@ -64,6 +64,16 @@ def resolve_precision(name: str, device: torch.device) -> str:
     return "bf16" if device.type == "cpu" and cpu_has_native_bf16() else "fp32"
 
 
+def _check_rates(cfg: Mapping[str, Any], prefix: str = "agent") -> None:
+    """Every learning rate (``lr``, ``*_lr``) of the agent section is a positive number."""
+    for key, value in cfg.items():
+        name = f"{prefix}.{key}"
+        if isinstance(value, Mapping):
+            _check_rates(value, name)
+        elif (key == "lr" or key.endswith("_lr")) and not (isinstance(value, (int, float)) and value > 0):
+            raise ConfigError(f"{name} must be a positive learning rate, got {value!r}", f"set {name}=3e-4, say")
+
+
 class LexaAgent:
     """The ``lexa`` agent (see :class:`poel_core.agent.Agent`)."""
 
@@ -71,6 +81,7 @@ class LexaAgent:
 
     def __init__(self, spec: EnvSpec, config: Mapping[str, Any], device: str = "cpu", seed: int = 0) -> None:
         cfg = config["agent"]
+        _check_rates(cfg)
         self.cfg, self.spec = cfg, spec
         self.batch, self.length = config["replay"]["batch"], config["replay"]["length"]
         if device.startswith("cuda") and not torch.cuda.is_available():

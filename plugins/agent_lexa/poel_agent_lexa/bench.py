@@ -136,7 +136,7 @@ def whole_run(sim: str, preset: str, overrides: list[str], steps: int) -> dict[s
     cfg = resolve_config("lexa", preset, overrides)
     prefill, log_every = int(cfg["run"]["prefill"]), max(steps // 8, 1)
     total = prefill + steps
-    extra = [f"run.log_every={log_every}", "run.eval_every=0", "run.eval_goals=['posture_home']",
+    extra = [f"run.log_every={log_every}", "run.eval_every=0", 'run.eval_goals=["posture_home"]',
              f"run.checkpoint_every={total}", f"run.steps={total}"]
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):  # stdout: the JSON
         t = time.perf_counter()
