@@ -155,15 +155,16 @@ def run(opts: RunOptions) -> dict[str, Any]:
 
 def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, Any]:
     meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
-    if opts.resume:
-        rd.prepare(meta, True)  # a missing or different run fails before any work
+    # a missing or different run to resume fails before any work
+    resumed = rd.prepare(meta, True) if opts.resume else False
     # env and agent first: a config the agent refuses fails before a new run directory is written
     env = make_env(opts.sim, cfg)
     try:
         select_goals(env.scene, cfg["run"]["eval_goals"])  # a bad goal list fails now, not after training
         spec = EnvSpec.from_env(env)
         agent = make_agent(opts.agent, spec, cfg, opts.device, opts.seed)
-        resumed = rd.prepare(meta, opts.resume)
+        if not opts.resume:
+            rd.prepare(meta, False)
     except BaseException:
         env.close()
         raise

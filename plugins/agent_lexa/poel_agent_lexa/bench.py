@@ -56,11 +56,6 @@ def _median_time(fn: Callable[[], Any], repeats: int) -> float:
     return statistics.median(times)
 
 
-def _set_naive(naive: bool, agent: Any) -> None:
-    """Switch a live agent between the reference path and the fast path (what ``agent.fast`` chooses)."""
-    agent.set_fast(not naive)
-
-
 def _batch(spec: Any, b: int, t: int, device: str) -> dict[str, Any]:
     import torch
 
@@ -211,12 +206,12 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     if args.compare:  # first, before the allocator is tuned: the reference is plain PyTorch
         precision = agent.precision
         agent.precision = "fp32"
-        _set_naive(True, agent)
+        agent.set_fast(False)
         naive = full()
         result["reference_full_update_s"] = _median_time(full, args.repeats)
         agent.precision = precision
     result["keep_freed_memory"] = keep_memory and args.device == "cpu" and keep_freed_memory()
-    _set_naive(False, agent)
+    agent.set_fast(True)
     agent.load_state_dict(state0)
     full()  # warm-up
     result["wm_update_s"] = _median_time(wm_only, args.repeats)

@@ -98,9 +98,9 @@ class RSSM(nn.Module):
         """
         b, t = embed.shape[:2]
         state = state or self.initial(b, embed.device)
-        posts, priors = [], []
         if FAST:
             return self._observe_fast(embed, action, is_first, state)
+        posts, priors = [], []
         for i in range(t):
             keep = (1.0 - is_first[:, i].float()).unsqueeze(-1)  # (B, 1)
             state = {k: v * keep for k, v in state.items()}
@@ -121,7 +121,7 @@ class RSSM(nn.Module):
         reset masks are applied only at steps where some window starts an episode
         (one check for the batch; replay windows start episodes only at t = 0).
         """
-        b, t = embed.shape[:2]
+        t = embed.shape[1]
         s, d = self.stoch, self.deter
         keep = 1.0 - is_first.float()  # (B, T)
         reset_at = set(torch.nonzero(is_first.any(0)).flatten().tolist())
