@@ -60,6 +60,10 @@ METHODS: dict[str, Method] = {
 
 #: Reward-head options sized from the world model (a head as wide as its features' MLPs).
 _HEAD_TERMS = ("purpose_proximity", "purpose_lifting", "env_change")
+#: The purpose heads' own options, written into the config so that ``--set`` can change them:
+#: ``soft`` rewards the head's probability instead of its thresholded label, ``balance`` caps the
+#: weight of the rare positive labels in the head's loss (1 keeps the probability calibrated).
+_PURPOSE_HEAD_OPTIONS = {"soft": False, "balance": 10.0}
 
 
 def get_method(name: str) -> Method:
@@ -85,6 +89,9 @@ def apply_method(cfg: Mapping[str, Any], method: str, purpose: str = "") -> dict
         for term in m.rewards:
             if term in _HEAD_TERMS:
                 options.setdefault(term, {"units": min(units, 256), "layers": 2})
+            if term.startswith("purpose_"):
+                for key, value in _PURPOSE_HEAD_OPTIONS.items():
+                    options[term].setdefault(key, value)
     out["method"] = {"name": m.name, "purpose": purpose if m.purpose else "", "detector": "", "interpreter": "",
                      "relevant": [], "detected": []}
     return out
