@@ -64,9 +64,8 @@ def run_pipeline(
         raise PoelError(f"the {detector!r} detector found no objects in the scene",
                         "check the simulator's camera, or try --detector oracle")
     objects = [d.as_scene_object() for d in detections]
-    result = reg.create("interpreter", interpreter, **(interpreter_options or {})).interpret(
-        text, objects, image=frame.rgb
-    )
+    result = reg.check_interpretation(interpreter, reg.create("interpreter", interpreter, **(interpreter_options or {}))
+                                      .interpret(text, objects, image=frame.rgb))
     if not result.matched or not result.relevant:
         seen = ", ".join(d.label for d in detections)
         raise PoelError(

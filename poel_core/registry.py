@@ -2,9 +2,17 @@
 
 Plugins are found through the ``poel`` entry-point group and loaded one by
 one: a plugin that fails to import, declares a misspelled hook, raises from
-a hook or registers a duplicate name is recorded as a :class:`PluginFailure`
-and skipped, so one broken plugin never takes the CLI down. Plugin authors
-set ``POEL_STRICT_PLUGINS=1`` to get the original exception instead.
+a hook (``SystemExit`` included), returns the wrong type or registers a name
+that is already taken is recorded as a :class:`PluginFailure` and skipped,
+so one broken plugin never takes the CLI down. Plugin authors set
+``POEL_STRICT_PLUGINS=1`` to get the original exception instead.
+
+Names are first come, first served, and the order is fixed so that no
+entry-point name can jump the queue: the plugins shipped with POEL
+(:data:`BUILTIN_DISTRIBUTIONS`) load first, then the others by entry-point
+name, and the core's own commands are reserved before any plugin's (see
+:meth:`Registry.reserve_commands`). A plugin that asks for a taken backend
+or command name is refused whole, and its failure names both distributions.
 
 Environment switches:
 
@@ -25,13 +33,48 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .errors import DuplicateBackendError, PluginLoadError, UnknownBackendError
+from .errors import DuplicateBackendError, PluginLoadError, PoelError, UnknownBackendError
 from .records import BACKEND_TYPES, Backend
 
 ENTRY_POINT_GROUP = "poel"
 ENV_ALLOW = "POEL_PLUGINS"
 ENV_BLOCK = "POEL_DISABLE_PLUGINS"
 ENV_STRICT = "POEL_STRICT_PLUGINS"
+
+#: Distributions shipped in this repository: loaded before any other, so their names always win.
+BUILTIN_DISTRIBUTIONS = frozenset({
+    "poel-agent-lexa", "poel-agent-random", "poel-detector-oracle", "poel-detector-yolo", "poel-llm-llava",
+    "poel-llm-rule", "poel-reward-disagreement", "poel-reward-objects", "poel-sim-mujoco", "poel-sim-pybullet",
+    "poel-stt-speech",
+})
+
+#: Methods a built backend must have, per kind: a factory that returns anything else is the plugin's error.
+REQUIRED_METHODS: dict[str, tuple[str, ...]] = {
+    "simulator": ("render",),
+    "detector": ("detect",),
+    "interpreter": ("interpret",),
+    "agent": ("plan_episode", "act", "update", "state_dict", "load_state_dict"),
+    "speech": ("transcribe",),
+}
+
+
+class PluginContractError(PoelError):
+    """A plugin's factory or backend returned something of the wrong type: the plugin's bug, not the user's."""
+
+
+def _clash(cmd: str, other: str) -> bool:
+    """Whether two command names cannot both exist on one command line.
+
+    Equal names clash, and so do a one-word command and a group under that
+    word (``run`` and ``run x``): argparse cannot hold both.
+    """
+    a, b = cmd.split(), other.split()
+    return a == b or (a[0] == b[0] and (len(a) == 1 or len(b) == 1))
+
+
+def _caught(exc: BaseException) -> bool:
+    """Whether a plugin's exception is recorded as its failure (everything but Ctrl-C)."""
+    return not isinstance(exc, KeyboardInterrupt)
 
 
 @dataclass(frozen=True)
@@ -88,20 +131,28 @@ class Registry:
         self.plugins: dict[str, PluginInfo] = {}
         self.failures: list[PluginFailure] = []
         self.commands: dict[str, Command] = {}
+        self.reserved: dict[str, str] = {}  # command name -> owner ("core")
+        self._dists: dict[str, str] = {"core": "poel-core"}  # plugin -> distribution
         self._backends: dict[str, dict[str, tuple[Backend, str]]] = {k: {} for k in BACKEND_TYPES}
 
     # ------------------------------------------------------------------ loading
     def load_entry_points(self, group: str = ENTRY_POINT_GROUP) -> Registry:
         """Load every entry point of ``group`` that the allow/block lists admit."""
         allow, block = _env_list(ENV_ALLOW), _env_list(ENV_BLOCK) or set()
-        for ep in sorted(metadata.entry_points(group=group), key=lambda e: e.name):
+
+        def order(ep: metadata.EntryPoint) -> tuple[bool, str]:
+            return (ep.dist is None or ep.dist.name not in BUILTIN_DISTRIBUTIONS), ep.name
+
+        for ep in sorted(metadata.entry_points(group=group), key=order):
             if (allow is not None and ep.name not in allow) or ep.name in block:
                 continue
             dist = ep.dist.name if ep.dist is not None else "?"
             version = ep.dist.version if ep.dist is not None else "?"
             try:
                 module = ep.load()
-            except Exception as exc:  # any import-time failure is the plugin's, not ours
+            except BaseException as exc:  # any import-time failure (sys.exit too) is the plugin's, not ours
+                if not _caught(exc):
+                    raise
                 self._fail(ep.name, dist, exc)
                 continue
             self.add_plugin(module, ep.name, dist, version)
@@ -111,7 +162,9 @@ class Registry:
         """Register one plugin object; returns False (and records why) if it fails."""
         try:
             info = self._register(plugin, name, distribution, version)
-        except Exception as exc:
+        except BaseException as exc:  # SystemExit from a hook included
+            if not _caught(exc):
+                raise
             if self.pm.get_plugin(name) is plugin:
                 self.pm.unregister(name=name)
             self._drop(name)
@@ -123,8 +176,10 @@ class Registry:
     def _register(self, plugin: object, name: str, distribution: str, version: str) -> PluginInfo:
         if name in self.plugins:
             raise DuplicateBackendError(
-                f"a plugin named {name!r} is already loaded", "rename one of the entry points"
+                f"a plugin named {name!r} ({distribution}) is already loaded from {self._dists[name]}",
+                "rename one of the entry points",
             )
+        self._dists[name] = distribution
         self.pm.register(plugin, name=name)
         self.pm.check_pending()  # a misspelled hook name fails here, attributed to this plugin
         info = PluginInfo(name=name, distribution=distribution, version=version)
@@ -132,7 +187,10 @@ class Registry:
             impls = [i for i in getattr(self.pm.hook, impl_hook).get_hookimpls() if i.plugin is plugin]
             for impl in impls:
                 info.hooks.append(impl_hook)
-                records = impl.function() or ()
+                records = impl.function()
+                if records is None or isinstance(records, (str, bytes, Backend)) or not hasattr(records, "__iter__"):
+                    raise TypeError(f"hook {impl_hook} returned {type(records).__name__}, "
+                                    f"expected a list of {BACKEND_TYPES[kind].__name__}")
                 for record in records:
                     self._add_backend(kind, record, name, info)
         cmd_impls = [i for i in self.pm.hook.poel_commands.get_hookimpls() if i.plugin is plugin]
@@ -140,13 +198,18 @@ class Registry:
             info.hooks.append("poel_commands")
 
             def register(cmd: str, help: str, configure: Callable, run: Callable) -> None:
-                if cmd in self.commands:
+                if not isinstance(cmd, str) or not cmd.split() or not callable(configure) or not callable(run):
+                    raise TypeError(f"poel_commands registered {cmd!r}: expected a command name, a help text "
+                                    "and two callables (configure, run)")
+                cmd = " ".join(cmd.split())
+                taken = self._command_owner(cmd)
+                if taken is not None:
                     raise DuplicateBackendError(
-                        f"command {cmd!r} of plugin {name!r} is already provided by "
-                        f"{self.commands[cmd].plugin!r}",
-                        "rename the command",
+                        f"command {cmd!r} of plugin {name!r} ({distribution}) clashes with {taken[0]!r} of "
+                        f"{taken[1]!r} ({self._dists.get(taken[1], '?')})",
+                        f"rename the command, or disable the plugin with {ENV_BLOCK}={name}",
                     )
-                self.commands[cmd] = Command(cmd, help, configure, run, name)
+                self.commands[cmd] = Command(cmd, str(help), configure, run, name)
                 info.commands.append(cmd)
 
             impl.function(register)
@@ -162,11 +225,45 @@ class Registry:
         if record.name in table:
             other = table[record.name][1]
             raise DuplicateBackendError(
-                f"{kind} {record.name!r} from plugin {plugin!r} is already registered by plugin {other!r}",
+                f"{kind} {record.name!r} from plugin {plugin!r} ({self._dists.get(plugin, '?')}) is already "
+                f"registered by plugin {other!r} ({self._dists.get(other, '?')})",
                 f"rename one of them, or disable one with {ENV_BLOCK}={plugin}",
             )
         table[record.name] = (record, plugin)
         info.backends.append(record)
+
+    def _command_owner(self, cmd: str) -> tuple[str, str] | None:
+        """The taken command (and its owner) that ``cmd`` clashes with, reserved ones first; None if free."""
+        taken = self.reserved | {c: v.plugin for c, v in self.commands.items()}
+        return next(((other, owner) for other, owner in taken.items() if _clash(cmd, other)), None)
+
+    def reserve_commands(self, names: Iterable[str], owner: str = "core") -> None:
+        """Reserve the core's command names: every plugin that registered a clashing one is refused whole.
+
+        Called before the CLI builds its parser, so a plugin command named
+        ``run`` (or ``goals``) can neither shadow nor break a core command.
+        """
+        for cmd in names:
+            self.reserved[" ".join(cmd.split())] = owner
+        clashes = {}
+        for cmd, command in self.commands.items():
+            other = next((o for o in self.reserved if _clash(cmd, o)), None)
+            if other is not None and command.plugin not in clashes:
+                clashes[command.plugin] = (cmd, other)
+        for plugin, (cmd, other) in sorted(clashes.items()):
+            dist, who = self._dists.get(plugin, "?"), self.reserved[other]
+            self.refuse(plugin, DuplicateBackendError(
+                f"command {cmd!r} of plugin {plugin!r} ({dist}) clashes with {other!r} of {who!r} "
+                f"({self._dists.get(who, '?')})",
+                f"rename the command, or disable the plugin with {ENV_BLOCK}={plugin}"))
+
+    def refuse(self, plugin: str, exc: BaseException) -> None:
+        """Unload a registered plugin whole and record ``exc`` as its failure (e.g. its command's set-up raised)."""
+        if self.pm.get_plugin(plugin) is not None:
+            self.pm.unregister(name=plugin)
+        self._drop(plugin)
+        self.plugins.pop(plugin, None)
+        self._fail(plugin, self._dists.get(plugin, "?"), exc)
 
     def _drop(self, plugin: str) -> None:
         """Forget every backend and command a half-registered plugin added."""
@@ -208,8 +305,34 @@ class Registry:
         return self._table(kind)[name][1]
 
     def create(self, kind: str, name: str, **options: Any) -> Any:
-        """Build backend ``name`` of ``kind`` with ``options``."""
-        return self.get(kind, name).factory(**options)
+        """Build backend ``name`` of ``kind`` with ``options``.
+
+        A factory that returns an object without the kind's methods (None, a
+        string, ...) is that plugin's error, in one line, rather than an
+        AttributeError far from its cause.
+        """
+        built = self.get(kind, name).factory(**options)
+        missing = [m for m in REQUIRED_METHODS.get(kind, ()) if not callable(getattr(built, m, None))]
+        if missing:
+            raise self.contract_error(kind, name, f"its factory returned {type(built).__name__}, which has no "
+                                      f"{', '.join(m + '()' for m in missing)}")
+        return built
+
+    def contract_error(self, kind: str, name: str, problem: str) -> PluginContractError:
+        """A one-line error that blames backend ``name``'s plugin (and its distribution) for ``problem``."""
+        plugin = self._table(kind)[name][1] if name in self._table(kind) else "?"
+        return PluginContractError(
+            f"{kind} {name!r} of plugin {plugin!r} ({self._dists.get(plugin, '?')}) is broken: {problem}",
+            f"report it to the plugin's authors, choose another {kind}, or disable it with {ENV_BLOCK}={plugin}")
+
+    def check_interpretation(self, name: str, result: Any) -> Any:
+        """``result`` of interpreter ``name``'s ``interpret()``, refused unless it is an Interpretation."""
+        from .records import Interpretation
+
+        if not isinstance(result, Interpretation):
+            raise self.contract_error("interpreter", name,
+                                      f"interpret() returned {type(result).__name__}, expected an Interpretation")
+        return result
 
     def _table(self, kind: str) -> dict[str, tuple[Backend, str]]:
         if kind not in self._backends:
@@ -234,6 +357,7 @@ class Registry:
                             "name": b.name,
                             "description": b.description,
                             "capabilities": sorted(b.capabilities),
+                            "options": [o.to_dict() for o in b.options],
                         }
                         for b in info.backends
                     ],

@@ -19,8 +19,15 @@ def _plugin(**hooks):
     return module
 
 
+class _Sim(dict):
+    """A stand-in simulator: keeps its options, and has the render() every simulator needs."""
+
+    def render(self, **kwargs):
+        return None
+
+
 def _sims(*names):
-    return lambda: [SimulatorBackend(n, dict, f"sim {n}") for n in names]
+    return lambda: [SimulatorBackend(n, _Sim, f"sim {n}") for n in names]
 
 
 def test_lookup_by_kind_and_name():

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, PoelError
+from ..options import setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
 from . import bench_sim, goals, output
@@ -97,6 +98,12 @@ def _plugins(args: argparse.Namespace) -> int:
         status = "ok" if r["status"] == "ok" else f"failed: {r['error']}"
         table.append([r["plugin"], r["distribution"], r["version"] or "-", status, names])
     print(output.table(["plugin", "distribution", "version", "status", "offers"], table))
+    options = [[f"{b['kind']}:{b['name']}", setting_key(b["kind"], b["name"], o["name"]), o["type"],
+                json.dumps(o["default"]), o["help"] + (f" (env {o['env']})" if o["env"] else "")]
+               for r in rows for b in r["backends"] for o in b["options"]]
+    if options:
+        print("\noptions (--set KEY=VALUE on run, experiment, purpose, listen, eval):")
+        print(output.table(["backend", "key", "type", "default", "help"], options))
     return 0
 
 
@@ -204,7 +211,7 @@ def _purpose(args: argparse.Namespace) -> int:
             raise
         raise ConfigError(f"interpreter {args.interpreter!r} does not take these options: {exc}",
                           "drop them, or choose an interpreter that takes them (e.g. --interpreter llava)") from None
-    result = interpreter.interpret(text, objects)
+    result = registry.check_interpretation(args.interpreter, interpreter.interpret(text, objects))
     payload = result.to_dict() | {"source": source}
     if args.json:
         print(json.dumps(payload, indent=2))

@@ -2,18 +2,27 @@
 
 Commands may be one word (``plugins``) or two (``goals render``); two-word
 commands share a group parser, so plugins can add ``bench NAME`` or
-``goals verify`` next to the core's own.
+``goals verify`` next to the core's own. The core's names are reserved
+first, and a plugin command whose set-up raises is dropped with its plugin
+(listed as failed by ``poel plugins``), so no plugin can break another
+command.
+
+Exit codes: 0 done; 2 a problem the user can fix (one line on stderr); 130
+interrupted; 141 the work finished but stdout was closed before its output
+was written (``poel run ... | head -1``: the run's checkpoint and completion
+record are written all the same).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 from collections.abc import Sequence
 
 from ..errors import PoelError
-from ..registry import Command, get_registry
+from ..registry import Command, Registry, get_registry
 from . import builtin
 
 
@@ -46,12 +55,48 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit code when stdout was closed under us (128 + SIGPIPE, what a shell reports for a killed writer).
+EXIT_BROKEN_PIPE = 141
+
+
+def usable_commands(registry: Registry) -> list[Command]:
+    """The core's commands plus every plugin command that can be set up.
+
+    Each plugin's ``configure`` is tried on a scratch parser first: one that
+    raises (``SystemExit`` included, e.g. an argparse conflict) unloads its
+    plugin instead of failing every command.
+    """
+    core = builtin.commands()
+    registry.reserve_commands(c.name for c in core)
+    for cmd in list(registry.commands.values()):
+        if cmd.name not in registry.commands:  # its plugin was refused a moment ago
+            continue
+        try:
+            scratch = _Parser(prog=f"poel {cmd.name}")
+            scratch.add_argument("--debug", action="store_true")
+            cmd.configure(scratch)
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:
+            registry.refuse(cmd.plugin, exc)
+    return core + list(registry.commands.values())
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's final flush into a closed pipe stays quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     try:
         registry = get_registry()
-        commands = builtin.commands() + list(registry.commands.values())
+        commands = usable_commands(registry)
         parser = build_parser(commands)
         args = parser.parse_args(argv)
         run = getattr(args, "_run", None)
@@ -68,5 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
-        return 0
+        _silence_stdout()
+        print("error: stdout was closed before all output was written (everything else finished)",
+              file=sys.stderr)
+        return EXIT_BROKEN_PIPE
 
