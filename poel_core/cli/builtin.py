@@ -11,7 +11,7 @@ from ..errors import ConfigError, PoelError
 from ..options import setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
-from . import bench_sim, goals, output
+from . import bench_sim, goals, output, report
 
 GROUP_HELP = {
     "goals": "the 24 evaluation goals: list, render, verify",
@@ -28,6 +28,7 @@ def commands() -> list[Command]:
         Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
         *goals.commands(),
         *bench_sim.commands(),
+        *report.commands(),
     ] + _run_commands() + _experiment_commands()
 
 

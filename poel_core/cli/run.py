@@ -73,13 +73,34 @@ def _eval_args(p: argparse.ArgumentParser) -> None:
                    help="start every episode near this cube (e.g. blue_cube) instead of home, to measure what "
                         "near-object training starts do to the achiever")
     p.add_argument("--device", default="cpu")
+    p.add_argument("--video", default=None, metavar="DIR",
+                   help="write one video per goal episode here (goal image beside the frames, outcome marked), "
+                        "with the goal images, final frames and videos.json; 'poel report' shows RUN/videos")
+    p.add_argument("--video-format", default="mp4", choices=["mp4", "gif"], help="video format (default: mp4)")
+    p.add_argument("--video-size", type=int, default=128, help="frame side in pixels (default: 128)")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _eval(args: argparse.Namespace) -> int:
     from ..run import evaluate_run
 
-    result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device, start=args.start)
+    recorder = None
+    if args.video is not None:
+        from ..errors import ConfigError
+        from ..report import video
+
+        if not video.encoder_available():
+            raise ConfigError("--video needs imageio and imageio-ffmpeg", "pip install 'poel-core[media]'")
+        if not 16 <= args.video_size <= 1024:
+            raise ConfigError(f"--video-size {args.video_size} is out of range", "give 16 to 1024 pixels")
+        video.prepare_dir(args.video)
+        recorder = video.MediaRecorder(size=args.video_size)
+    result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device, start=args.start,
+                          recorder=recorder)
+    if recorder is not None:
+        manifest = video.save(args.video, recorder.episodes, args.video_format,
+                              {k: result[k] for k in ("run", "checkpoint", "step", "sim", "agent", "start")})
+        result["videos"] = str(manifest)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -88,6 +109,8 @@ def _eval(args: argparse.Namespace) -> int:
     print(output.table(["goal", "success"], [[k, f"{v:.2f}"] for k, v in result["goals"].items()]))
     print()
     _print_eval(result)
+    if recorder is not None:
+        print(f"\nwrote {len(recorder.episodes)} videos and {result['videos']}")
     return 0
 
 

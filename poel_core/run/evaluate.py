@@ -5,18 +5,55 @@ The goal is shown as an observation of the goal's target state (an image in
 putting the simulator in that state; the episode then starts from the arm's
 home pose. Success is the core's ground-truth test on the final state (the
 LEXA metric), averaged per goal, then per category and per colour.
+
+Frames are rendered only when a :class:`Recorder` asks for them: the
+evaluation itself runs in the config's observation mode (``state`` for
+speed), and a recorder gets, per episode, the goal image, the final frame
+and, for the episodes it wants filmed, every frame (the simulator's
+``render`` at the recorder's size; rendering never steps the physics, so
+results are the same with or without one).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..goals import CATEGORIES, Goal, goal_suite
 from ..state import SimState
+
+
+@dataclass
+class EpisodeMedia:
+    """What a recorder receives for one evaluation episode."""
+
+    goal: str
+    category: str
+    episode: int
+    success: bool
+    goal_image: np.ndarray  # (H, W, 3) uint8: the scene in the goal's target state
+    frames: np.ndarray  # (T, H, W, 3) uint8: every frame from the start (T = steps + 1), or only the final one
+
+
+class Recorder(Protocol):
+    """Asks for frames of chosen evaluation episodes and receives them."""
+
+    size: int | None  # frame side in pixels (None: the scene camera's)
+
+    def film(self, goal_index: int, goal: Goal, episode: int) -> bool:
+        """True to receive every frame of this episode (otherwise only its final frame)."""
+        ...
+
+    def add(self, media: EpisodeMedia) -> None: ...
+
+
+def render_frame(env: Any, size: int | None = None) -> np.ndarray:
+    """The scene camera's RGB image (H, W, 3) uint8, through the simulator (any observation mode)."""
+    return np.array(env.sim.render(size, size).rgb, dtype=np.uint8)
 
 
 def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
@@ -26,14 +63,19 @@ def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
 
 
 def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np.ndarray], seed: int,
-                     action_repeat: int = 1, start: str | None = None) -> bool:
+                     action_repeat: int = 1, start: str | None = None, frames: list[np.ndarray] | None = None,
+                     film: bool = False, size: int | None = None) -> bool:
     """One evaluation episode; True when the final state achieves ``goal``.
 
     ``start``: None for the arm's home pose (the goal suite's start), or an
     object name for a start near it (to measure what near-object starts,
-    POEL's and ALAN*'s training starts, do to the achiever).
+    POEL's and ALAN*'s training starts, do to the achiever). ``frames``: a
+    list that receives rendered frames at ``size``: every frame after each
+    action (and the first) when ``film``, else only the final one.
     """
     obs, info = env.reset(seed=seed, options={"init": "near", "object": start} if start else None)
+    if frames is not None and film:
+        frames.append(render_frame(env, size))
     state = None
     for _ in range(env.episode_length):
         action, state = agent.act(obs, state, mode="eval", goal=goal_obs)
@@ -41,8 +83,12 @@ def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np
             obs, _, _, truncated, info = env.step(action)
             if truncated:
                 break
+        if frames is not None and film:
+            frames.append(render_frame(env, size))
         if truncated:
             break
+    if frames is not None and not film:
+        frames.append(render_frame(env, size))
     return bool(goal.success(SimState.from_dict(info["state"]), env.scene))
 
 
@@ -86,17 +132,26 @@ def select_goals(scene: Any, names: Iterable[str] = ()) -> list[Goal]:
 
 
 def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (), seed: int = 0,
-             action_repeat: int = 1, start: str | None = None) -> dict[str, Any]:
+             action_repeat: int = 1, start: str | None = None, recorder: Recorder | None = None) -> dict[str, Any]:
     """Success per goal (mean over ``episodes``) and per category; ``names`` limits the goals.
 
     ``start``: see :func:`run_goal_episode` (None: from home, as the goal suite assumes).
+    ``recorder``: receives the goal image and frames of every episode (see :class:`Recorder`).
     """
     goals = select_goals(env.scene, names)
     per_goal: dict[str, float] = {}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
-        wins = [run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
-                                 start=start) for k in range(episodes)]
+        goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
+        wins = []
+        for k in range(episodes):
+            frames: list[np.ndarray] | None = [] if recorder is not None else None
+            film = recorder is not None and recorder.film(i, goal, k)
+            won = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
+                                   start=start, frames=frames, film=film, size=recorder.size if recorder else None)
+            wins.append(won)
+            if recorder is not None:
+                recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
     return {"episodes": episodes, "start": start or "home", "goals": per_goal,
             "categories": summarise(per_goal, goals)}

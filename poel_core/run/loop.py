@@ -186,10 +186,10 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             rng.bit_generator.state = state["rng"]
             counters.update(state["counters"])
             last_ckpt = path.name
-            metrics.truncate_after(rd.metrics, counters["step"])
+            metrics.truncate_after(rd.metrics, counters["step"], rd.tb)
         else:
             replay.prune(())
-            metrics.truncate_after(rd.metrics, -1)
+            metrics.truncate_after(rd.metrics, -1, rd.tb)
     context = RewardContext(relevant=tuple(opts.relevant), object_names=names, extra=dict(opts.extra))
     log = metrics.MetricsLog(rd.metrics, rd.tb)
     progress = _Progress(opts.steps, counters["step"], opts.progress)
@@ -205,10 +205,15 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
     last_eval: dict[str, Any] | None = None
 
     def do_eval(step: int) -> dict[str, Any]:
+        from ..report import video
+
+        # goal image and final frame of every goal, every frame of a few episodes: TensorBoard and RUN/media/
+        recorder = video.MediaRecorder(chooser=video.first_of_each_category())
         result = evaluate(env, agent, run_cfg["eval_episodes"], run_cfg["eval_goals"], seed=10_000 + step,
-                          action_repeat=repeat)
+                          action_repeat=repeat, recorder=recorder)
         rd.write_json(f"eval/step_{step:010d}.json", {"step": step, **result})
         log.log(step, {f"eval/{k}": v for k, v in result["categories"].items()})
+        video.save_training(rd.path, step, recorder.episodes, log)
         counters["last_eval"] = step
         return result
 
@@ -322,8 +327,12 @@ def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
 
 
 def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
-                 progress: Callable[[str], None] | None = None, start: str | None = None) -> dict[str, Any]:
-    """Evaluate the latest checkpoint of a run directory on the goal suite (from home, or near ``start``)."""
+                 progress: Callable[[str], None] | None = None, start: str | None = None,
+                 recorder: Any = None) -> dict[str, Any]:
+    """Evaluate the latest checkpoint of a run directory on the goal suite (from home, or near ``start``).
+
+    ``recorder``: a :class:`poel_core.run.evaluate.Recorder` that receives frames (for ``poel eval --video``).
+    """
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
     rd = RunDir(logdir)
@@ -341,7 +350,7 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
         if start is not None and start not in cubes:
             raise ConfigError(f"--start {start!r} is not a cube of the scene", f"choose one of: {', '.join(cubes)}")
         result = evaluate(env, agent, episodes, cfg["run"]["eval_goals"], seed=20_000,
-                          action_repeat=int(cfg["env"]["action_repeat"]), start=start)
+                          action_repeat=int(cfg["env"]["action_repeat"]), start=start, recorder=recorder)
     finally:
         env.close()
     return {"run": str(rd.path), "checkpoint": path.name, "step": step, "sim": meta["sim"], "agent": meta["agent"],

@@ -7,14 +7,13 @@ metrics, purpose metrics) add their numbers without touching the loop.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .tensorboard import EventWriter
+from . import tensorboard
 
 
 class MetricsLog:
@@ -22,7 +21,7 @@ class MetricsLog:
 
     def __init__(self, path: Path, tb_dir: Path | None = None) -> None:
         self.path = path
-        self.tb = EventWriter(tb_dir) if tb_dir is not None else None
+        self.tb = tensorboard.open_writer(tb_dir) if tb_dir is not None else None
         self._f = open(path, "a")
 
     def log(self, step: int, values: Mapping[str, Any]) -> None:
@@ -33,10 +32,12 @@ class MetricsLog:
         self._f.write(json.dumps(row, allow_nan=True) + "\n")
         self._f.flush()
         if self.tb is not None:
-            scalars = {k: v for k, v in row.items() if k not in ("step", "time") and isinstance(v, float)
-                       and math.isfinite(v)}
-            if scalars:
-                self.tb.scalars(step, scalars)
+            self.tb.scalars(step, {k: v for k, v in row.items() if k not in ("step", "time")})
+
+    def episodes(self, step: int, episodes: Sequence[Any]) -> None:
+        """Evaluation media (goal vs final frame per goal, GIFs) to TensorBoard, when it is written."""
+        if self.tb is not None and episodes:
+            tensorboard.log_episodes(self.tb, step, episodes)
 
     def close(self) -> None:
         self._f.close()
@@ -57,8 +58,11 @@ def read(path: Path) -> list[dict[str, Any]]:
     return rows
 
 
-def truncate_after(path: Path, step: int) -> None:
-    """Keep only rows up to ``step`` (a resumed run repeats what came after its checkpoint)."""
+def truncate_after(path: Path, step: int, tb_dir: Path | None = None) -> None:
+    """Keep only rows (and TensorBoard events in ``tb_dir``) up to ``step``: a resumed run repeats what came after
+    its checkpoint."""
+    if tb_dir is not None:
+        tensorboard.trim_after(tb_dir, step)
     if not path.exists():
         return
     rows = [r for r in read(path) if r.get("step", 0) <= step]

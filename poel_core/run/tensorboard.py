@@ -1,150 +1,190 @@
-"""A dependency-free TensorBoard event-file writer for scalars.
+"""TensorBoard logging through tensorboardX's maintained ``SummaryWriter``.
 
-TensorBoard reads TFRecord files of ``Event`` protocol buffers; scalars are
-the only thing a run logs, so the two messages are encoded by hand here
-instead of pulling in TensorFlow or tensorboard just to write them.
+A run logs scalars (every ``run.log_every`` steps) and, at each evaluation,
+the goal image beside the final frame of every goal and a short animated GIF
+of a few evaluation episodes. tensorboardX writes the event files (it needs
+no TensorFlow or torch); it is an optional dependency (``poel-core[media]``):
+without it a run still writes ``metrics.jsonl`` and says once that ``tb/`` is
+skipped.
+
+A resumed run repeats the steps after its checkpoint, so :func:`trim_after`
+rewrites the existing event files without the events beyond the checkpoint's
+step, as ``metrics.jsonl`` is trimmed, and every step appears once.
 """
 
 from __future__ import annotations
 
-import socket
+import io
+import math
+import os
 import struct
-import time
+import sys
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+_warned = False
 
 
-def _crc32c_table() -> list[int]:
-    table = []
-    for i in range(256):
-        c = i
-        for _ in range(8):
-            c = (c >> 1) ^ 0x82F63B78 if c & 1 else c >> 1
-        table.append(c)
-    return table
+def available() -> bool:
+    """True when tensorboardX can be imported."""
+    try:
+        import tensorboardX  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
-_TABLE = _crc32c_table()
+def open_writer(directory: Path) -> TensorBoardLog | None:
+    """A writer for ``directory``, or None (with a one-time notice) when tensorboardX is missing."""
+    global _warned
+    if available():
+        return TensorBoardLog(directory)
+    if not _warned:
+        print("note: tensorboardX is not installed, so no TensorBoard files are written "
+              "(pip install 'poel-core[media]')", file=sys.stderr)
+        _warned = True
+    return None
 
 
-def crc32c(data: bytes) -> int:
-    c = 0xFFFFFFFF
-    for b in data:
-        c = _TABLE[(c ^ b) & 0xFF] ^ (c >> 8)
-    return c ^ 0xFFFFFFFF
-
-
-def _masked(data: bytes) -> int:
-    c = crc32c(data)
-    return (((c >> 15) | (c << 17)) + 0xA282EAD8) & 0xFFFFFFFF
-
-
-def _varint(n: int) -> bytes:
-    out = bytearray()
-    while True:
-        b = n & 0x7F
-        n >>= 7
-        out.append(b | (0x80 if n else 0))
-        if not n:
-            return bytes(out)
-
-
-def _field(number: int, wire: int) -> bytes:
-    return _varint((number << 3) | wire)
-
-
-def _bytes(number: int, payload: bytes) -> bytes:
-    return _field(number, 2) + _varint(len(payload)) + payload
-
-
-def _event(wall_time: float, step: int, summary: bytes | None = None, version: str | None = None) -> bytes:
-    out = _field(1, 1) + struct.pack("<d", wall_time) + _field(2, 0) + _varint(step)
-    if version is not None:
-        out += _bytes(3, version.encode())
-    if summary is not None:
-        out += _bytes(5, summary)
-    return out
-
-
-def _scalar(tag: str, value: float) -> bytes:
-    # Summary.Value: tag = 1 (string), simple_value = 2 (float)
-    return _bytes(1, _bytes(1, tag.encode()) + _field(2, 5) + struct.pack("<f", value))
-
-
-class EventWriter:
-    """Append scalar summaries to ``directory/events.out.tfevents.<time>.<host>``."""
+class TensorBoardLog:
+    """Scalars, goal-vs-final images and evaluation GIFs of one run, in ``directory``."""
 
     def __init__(self, directory: Path) -> None:
+        from tensorboardX import SummaryWriter
+
         directory.mkdir(parents=True, exist_ok=True)
-        self.path = directory / f"events.out.tfevents.{int(time.time())}.{socket.gethostname()}"
-        self._f = open(self.path, "ab")
-        self._write(_event(time.time(), 0, version="brain.Event:2"))
+        self.directory = directory
+        self.writer = SummaryWriter(logdir=str(directory), flush_secs=30)
 
-    def _write(self, record: bytes) -> None:
-        header = struct.pack("<Q", len(record))
-        self._f.write(header + struct.pack("<I", _masked(header)) + record + struct.pack("<I", _masked(record)))
+    def scalars(self, step: int, values: Mapping[str, float]) -> None:
+        """One scalar per finite number in ``values`` at ``step``."""
+        for tag, value in values.items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+                self.writer.add_scalar(tag, float(value), int(step))
+        self.writer.flush()
 
-    def scalars(self, step: int, values: dict[str, float]) -> None:
-        summary = b"".join(_scalar(k, float(v)) for k, v in values.items())
-        self._write(_event(time.time(), int(step), summary=summary))
-        self._f.flush()
+    def image(self, step: int, tag: str, rgb: np.ndarray) -> None:
+        """An RGB image (H, W, 3) uint8."""
+        self.writer.add_image(tag, np.asarray(rgb, dtype=np.uint8), int(step), dataformats="HWC")
+
+    def gif(self, step: int, tag: str, frames: np.ndarray, fps: int = 10) -> None:
+        """An animated GIF of ``frames`` (T, H, W, 3) uint8 in the images dashboard.
+
+        TensorBoard shows a GIF-encoded image summary as a moving picture
+        (tensorboardX's own ``add_video`` does the same but needs moviepy);
+        the GIF is encoded by Pillow.
+        """
+        from tensorboardX.proto.summary_pb2 import Summary
+
+        frames = np.asarray(frames, dtype=np.uint8)
+        t, h, w, _ = frames.shape
+        image = Summary.Image(height=h, width=w, colorspace=3, encoded_image_string=encode_gif(frames, fps))
+        self.writer._get_file_writer().add_summary(Summary(value=[Summary.Value(tag=tag, image=image)]), int(step))
+
+    def flush(self) -> None:
+        self.writer.flush()
 
     def close(self) -> None:
-        self._f.close()
+        self.writer.close()
 
 
-def read_scalars(path: Path) -> list[tuple[int, str, float]]:
-    """Decode (step, tag, value) triples from an event file (for tests and quick looks)."""
-    data = Path(path).read_bytes()
-    out: list[tuple[int, str, float]] = []
+def encode_gif(frames: np.ndarray, fps: int = 10) -> bytes:
+    """GIF bytes of ``frames`` (T, H, W, 3) uint8, looping."""
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in np.asarray(frames, dtype=np.uint8)]
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    return buf.getvalue()
+
+
+# ---------------------------------------------------------------- trimming on resume
+def _records(data: bytes) -> Iterator[bytes]:
+    """The records of a TFRecord file (8-byte length, CRC, payload, CRC); stops at a torn or damaged one.
+
+    The CRCs are checked with tensorboardX's own ``masked_crc32c``.
+    """
+    from tensorboardX.record_writer import masked_crc32c
+
     pos = 0
     while pos + 12 <= len(data):
-        (n,) = struct.unpack_from("<Q", data, pos)
-        if struct.unpack_from("<I", data, pos + 8)[0] != _masked(data[pos:pos + 8]):
-            raise ValueError(f"bad length checksum at byte {pos}")
-        rec = data[pos + 12:pos + 12 + n]
-        if struct.unpack_from("<I", data, pos + 12 + n)[0] != _masked(rec):
-            raise ValueError(f"bad record checksum at byte {pos}")
-        pos += 16 + n
-        out.extend(_decode_event(rec))
+        header = data[pos:pos + 8]
+        (n,) = struct.unpack("<Q", header)
+        end = pos + 12 + n + 4
+        if end > len(data) or struct.unpack_from("<I", data, pos + 8)[0] != masked_crc32c(header):
+            return
+        payload = data[pos + 12:pos + 12 + n]
+        if struct.unpack_from("<I", data, pos + 12 + n)[0] != masked_crc32c(payload):
+            return
+        yield payload
+        pos = end
+
+
+def trim_after(directory: Path, step: int) -> int:
+    """Drop every event with a step after ``step`` from the event files in ``directory``; returns how many.
+
+    Each file is rewritten through a temporary file and ``os.replace``, so a
+    kill during the trim leaves either the old or the trimmed file. A file
+    left with nothing but its version header is removed.
+    """
+    if not directory.is_dir() or not available():
+        return 0
+    from tensorboardX.proto.event_pb2 import Event
+    from tensorboardX.record_writer import RecordWriter
+
+    dropped = 0
+    for path in sorted(directory.glob("events.out.tfevents.*")):
+        kept, n_events = [], 0
+        for rec in _records(path.read_bytes()):
+            event = Event.FromString(rec)
+            if event.HasField("file_version"):
+                kept.append(rec)
+            elif event.step <= step:
+                kept.append(rec)
+                n_events += 1
+            else:
+                dropped += 1
+        if not n_events:
+            path.unlink()
+            continue
+        tmp = path.with_name(path.name + ".tmp")
+        writer = RecordWriter(str(tmp))
+        for rec in kept:
+            writer.write(rec)
+        writer.close()
+        os.replace(tmp, path)
+    return dropped
+
+
+def event_steps(directory: Path) -> list[tuple[int, str]]:
+    """``(step, tag)`` of every summary value in ``directory``'s event files, in file order (for checks)."""
+    from tensorboardX.proto.event_pb2 import Event
+
+    out: list[tuple[int, str]] = []
+    for path in sorted(directory.glob("events.out.tfevents.*")):
+        for rec in _records(path.read_bytes()):
+            event = Event.FromString(rec)
+            out.extend((int(event.step), v.tag) for v in event.summary.value)
     return out
 
 
-def _read_varint(buf: bytes, i: int) -> tuple[int, int]:
-    shift = n = 0
-    while True:
-        b = buf[i]
-        i += 1
-        n |= (b & 0x7F) << shift
-        shift += 7
-        if not b & 0x80:
-            return n, i
+def goal_vs_final(goal_image: np.ndarray, final: np.ndarray, gap: int = 2) -> np.ndarray:
+    """The goal image and the final frame side by side, (H, 2W + gap, 3) uint8, a white gap between."""
+    h = goal_image.shape[0]
+    spacer = np.full((h, gap, 3), 255, np.uint8)
+    return np.concatenate([goal_image, spacer, final], axis=1)
 
 
-def _messages(buf: bytes):
-    i = 0
-    while i < len(buf):
-        key, i = _read_varint(buf, i)
-        number, wire = key >> 3, key & 7
-        if wire == 0:
-            v, i = _read_varint(buf, i)
-        elif wire == 1:
-            v, i = buf[i:i + 8], i + 8
-        elif wire == 5:
-            v, i = buf[i:i + 4], i + 4
-        else:
-            n, i = _read_varint(buf, i)
-            v, i = buf[i:i + n], i + n
-        yield number, v
-
-
-def _decode_event(rec: bytes) -> list[tuple[int, str, float]]:
-    step, out = 0, []
-    for number, v in _messages(rec):
-        if number == 2:
-            step = v
-        elif number == 5:
-            for vn, val in _messages(v):
-                if vn == 1:
-                    fields = dict(_messages(val))
-                    out.append((step, fields[1].decode(), struct.unpack("<f", fields[2])[0]))
-    return out
+def log_episodes(tb: TensorBoardLog, step: int, episodes: Sequence[Any]) -> None:
+    """Per goal ``goal_vs_final/<goal>`` (first episode), and ``eval_video/<goal>`` for episodes with frames."""
+    seen: set[str] = set()
+    for ep in episodes:
+        if ep.goal not in seen:
+            tb.image(step, f"goal_vs_final/{ep.goal}", goal_vs_final(ep.goal_image, ep.frames[-1]))
+            seen.add(ep.goal)
+        if len(ep.frames) > 1:
+            tb.gif(step, f"eval_video/{ep.goal}", np.stack([goal_vs_final(ep.goal_image, f) for f in ep.frames]))
+    tb.flush()

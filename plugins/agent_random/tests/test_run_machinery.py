@@ -22,9 +22,17 @@ from poel_core.run import checkpoint as ckpt
 from poel_core.run.config import resolve_config
 from poel_core.run.metrics import read
 from poel_core.run.replay import Replay
-from poel_core.run.tensorboard import read_scalars
 
 POEL = [sys.executable, "-m", "poel_core"]
+
+
+def tb_steps(tb_dir: Path) -> dict[str, list[int]]:
+    """Tag -> steps of every scalar, as TensorBoard's own reader (EventAccumulator) sees the run's files."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(tb_dir), size_guidance={"scalars": 0, "images": 0})
+    acc.Reload()
+    return {tag: [e.step for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
 
 
 def opts(logdir: Path, steps: int = 60, **kw) -> RunOptions:
@@ -117,8 +125,8 @@ def test_smoke_run_writes_logs_eval_and_checkpoint(tmp_path):
     rows = read(rd / "metrics.jsonl")
     assert [r["step"] for r in rows if "episodes" in r] == [20, 40, 60]
     assert any("eval/all" in r for r in rows)
-    tags = {tag for _, tag, _ in read_scalars(next((rd / "tb").glob("events.out.tfevents.*")))}
-    assert "eval/posture" in tags and "episode/length" in tags
+    tags = tb_steps(rd / "tb")
+    assert tags["eval/posture"] == [60] and tags["episode/length"] == [20, 40, 60]
     assert json.loads((rd / "run.json").read_text())["agent"] == "random"
     assert ckpt.load_latest(rd / "checkpoints")[1] == 60
 
@@ -147,6 +155,10 @@ def test_resume_continues_with_identical_replay_and_counters(tmp_path):
     assert {k: ca[k] for k in ("step", "episode", "updates")} == {k: cb[k] for k in ("step", "episode", "updates")}
     steps = [r["step"] for r in read(tmp_path / "split" / "metrics.jsonl") if "episodes" in r]
     assert steps == [20, 40, 60, 80, 100]  # rows after the checkpoint were dropped, then written again
+    # TensorBoard events after the checkpoint were trimmed too: each step once, as in the straight run
+    split, straight = tb_steps(tmp_path / "split" / "tb"), tb_steps(tmp_path / "straight" / "tb")
+    assert split["episode/length"] == [20, 40, 60, 80, 100]
+    assert split == straight
 
 
 def test_reusing_a_run_directory_needs_resume_and_the_same_config(tmp_path):
