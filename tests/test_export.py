@@ -45,7 +45,7 @@ def test_export_copies_only_results(live, tmp_path):
     out = tmp_path / "out" / "poel-blue-s0"
     evals = {str(p.relative_to(live)) for p in (live / "eval").glob("step_*.json")}
     assert len(evals) >= 3  # steps 40, 80, 120, 160
-    assert _files(out) == {"run.json", "purpose.json", "metrics.jsonl"} | evals
+    assert _files(out) == {"run.json", "purpose.json", "complete.json", "metrics.jsonl"} | evals
     assert (live / "replay").is_dir() and (live / "checkpoints").is_dir() and (live / "tb").is_dir()
     assert info["last_eval"] == 160 and info["evals"] == len(evals)
     assert (out / "run.json").read_text() == (live / "run.json").read_text()
@@ -189,4 +189,8 @@ def test_a_run_stopped_by_its_time_limit_is_complete(tmp_path):
     assert completed_in(run) is None  # killed before its time was up: resume it
     rows[1]["perf/wall_s"] = 5.2
     (path / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
-    assert completed_in(run) == "live"  # its time ran out at step 60 and step 60 was evaluated
+    assert completed_in(run) is None  # live: evaluated, but its final checkpoint may be missing
+    assert completed_in(run, export=tmp_path / "runs") == "export"  # as results, its time ran out at step 60
+    (path / "complete.json").write_text(json.dumps({"step": 60, "checkpoint": "ckpt_0000000060",
+                                                    "reason": "time_limit"}))
+    assert completed_in(run) == "live"  # its final checkpoint is on disk

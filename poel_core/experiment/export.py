@@ -8,6 +8,7 @@ the live run:
 
     run.json            the full configuration (copied)
     purpose.json        the purpose interpretation, when the run has one (copied)
+    complete.json       the run's completion record, when it has one (copied)
     eval/step_*.json    every evaluation (copied)
     metrics.jsonl       the training log, downsampled to at most ``max_rows`` rows
 
@@ -77,11 +78,12 @@ def export_run(src: str | Path, dest: str | Path, max_rows: int = MAX_ROWS) -> d
     dest.mkdir(parents=True, exist_ok=True)
     written = [dest / "run.json"]
     _write_text(dest / "run.json", (src / "run.json").read_text())
-    if (src / "purpose.json").exists():
-        _write_text(dest / "purpose.json", (src / "purpose.json").read_text())
-        written.append(dest / "purpose.json")
-    elif (dest / "purpose.json").exists():
-        (dest / "purpose.json").unlink()  # left by an earlier run with a purpose
+    for name in ("purpose.json", "complete.json"):
+        if (src / name).exists():
+            _write_text(dest / name, (src / name).read_text())
+            written.append(dest / name)
+        elif (dest / name).exists():
+            (dest / name).unlink()  # left by an earlier attempt at the run
     evals = sorted((src / "eval").glob("step_*.json")) if (src / "eval").exists() else []
     names = {f.name for f in evals}
     for f in evals:

@@ -103,7 +103,29 @@ def _stopped_by_time_limit(path: Path) -> int | None:
     return None
 
 
-def _complete_at(run: GridRun, path: Path) -> bool:
+def _complete_live(run: GridRun, path: Path) -> bool:
+    """A live run is complete only with its completion record, at its final step or stopped by its time limit.
+
+    The loop writes the final evaluation, then the final checkpoint, then
+    the record: a run killed between the first two has an evaluation at its
+    final step but must still be resumed.
+    """
+    from ..run.rundir import RunDir
+
+    record = RunDir(path).completion() if (path / "run.json").exists() else None
+    if record is None:
+        return False
+    at_end = record["step"] >= final_step(run, path) or record.get("reason") == "time_limit"
+    return at_end and (path / "eval" / f"step_{record['step']:010d}.json").exists()
+
+
+def _complete_export(run: GridRun, path: Path) -> bool:
+    """An export is complete when it holds the evaluation at the run's final step (or at its time limit).
+
+    An export holds results, not checkpoints: its final evaluation is the
+    result whether or not the live run's last checkpoint was written, so the
+    committed exports of finished runs count without a completion record.
+    """
     if not (path / "run.json").exists():
         return False
     if (path / "eval" / f"step_{final_step(run, path):010d}.json").exists():
@@ -119,15 +141,15 @@ def export_dir(run: GridRun, export: str | Path) -> Path:
 
 def completed_in(run: GridRun, export: str | Path | None = None) -> str | None:
     """``"live"`` or ``"export"``: where an evaluation at the run's final step exists; None when nowhere."""
-    if _complete_at(run, Path(run.spec.logdir)):
+    if _complete_live(run, Path(run.spec.logdir)):
         return "live"
-    if export is not None and _complete_at(run, export_dir(run, export)):
+    if export is not None and _complete_export(run, export_dir(run, export)):
         return "export"
     return None
 
 
 def is_complete(run: GridRun, export: str | Path | None = None) -> bool:
-    """A run is complete when its directory (or its export) holds an evaluation at its final step.
+    """A run is complete when its directory holds its completion record, or its export its final evaluation.
 
     The final step is the run's steps, or the step at which ``run.time_limit`` stopped it.
     """

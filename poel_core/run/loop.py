@@ -101,31 +101,47 @@ def _reset_options(cfg: Mapping[str, Any], opts: RunOptions, rng: np.random.Gene
 
 
 class _Progress:
-    """tqdm over env steps with updates/s, main losses and the last evaluation."""
+    """tqdm over env steps with updates/s, main losses and the last evaluation.
+
+    Output never costs data: a bar or a stdout that fails (a closed pipe,
+    ``poel run ... | head -1``) is switched off and the run goes on to its
+    final checkpoint; ``failed`` keeps the first such error.
+    """
 
     def __init__(self, total: int, initial: int, enabled: bool) -> None:
         self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=initial, unit="step", dynamic_ncols=True, smoothing=0.05)
+        self.failed: str | None = None
         self.last = initial
+        if enabled:
+            self._guard(lambda: setattr(self, "bar", _tqdm(total, initial)))
+
+    def _guard(self, show: Callable[[], Any]) -> None:
+        if self.failed is not None:
+            return
+        try:
+            show()
+        except Exception as exc:  # OSError of a closed pipe, or anything a progress bar raises
+            self.failed, self.bar = f"{type(exc).__name__}: {exc}", None
 
     def update(self, step: int, postfix: Mapping[str, Any]) -> None:
         if self.bar is not None:
-            self.bar.update(step - self.last)
-            self.bar.set_postfix(postfix, refresh=False)
+            bar = self.bar
+            self._guard(lambda: (bar.update(step - self.last), bar.set_postfix(postfix, refresh=False)))
         self.last = step
 
     def write(self, text: str) -> None:
-        if self.bar is not None:
-            self.bar.write(text)
-        else:
-            print(text)
+        bar = self.bar
+        self._guard(lambda: bar.write(text) if bar is not None else print(text, flush=True))
 
     def close(self) -> None:
         if self.bar is not None:
-            self.bar.close()
+            self._guard(self.bar.close)
+
+
+def _tqdm(total: int, initial: int) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="step", dynamic_ncols=True, smoothing=0.05)
 
 
 def _check_finite(values: Mapping[str, float], step: int, last_ckpt: str | None) -> None:
@@ -233,6 +249,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
 
     limit = float(run_cfg.get("time_limit", 0))
     stop = False
+    rd.clear_complete()  # rewritten below once this call's final checkpoint is on disk
     try:
         while counters["step"] < opts.steps and not stop:
             step0 = counters["step"]
@@ -312,6 +329,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             if last_eval is not None:
                 postfix["eval"] = f"{last_eval['categories']['all']:.2f}"
             progress.update(step, postfix)
+        if counters["step"] >= opts.steps or stop:  # the final checkpoint is on disk: only now is the run complete
+            rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if last_eval is None:
             last_eval = _latest_eval(rd)
         return last_eval or {}

@@ -8,6 +8,7 @@ Layout::
     RUN/replay/ep_*/      replay chunks (one per episode, .npy per field)
     RUN/checkpoints/ckpt_*/  arrays.npz + state.json
     RUN/eval/step_*.json  evaluations during training
+    RUN/complete.json     the completion record: written (atomically) only after the final checkpoint
 
 A directory is never silently reused with another configuration: starting
 into one that holds a run needs ``--resume``, and a resume whose
@@ -28,6 +29,7 @@ from .config import differences
 
 RUN_FILE = "run.json"
 LOCK_FILE = ".lock"
+COMPLETE_FILE = "complete.json"
 
 
 class RunDir:
@@ -60,8 +62,33 @@ class RunDir:
     def evals(self) -> Path:
         return self.path / "eval"
 
+    @property
+    def complete_file(self) -> Path:
+        return self.path / COMPLETE_FILE
+
     def exists(self) -> bool:
         return self.run_file.exists()
+
+    def completion(self) -> dict[str, Any] | None:
+        """The completion record (``step``, ``checkpoint``, ``reason``), or None while the run is not complete.
+
+        Only this record makes a run complete: an evaluation at the final
+        step is written before the final checkpoint, so on its own it says
+        nothing about whether that checkpoint exists.
+        """
+        try:
+            record = json.loads(self.complete_file.read_text())
+        except (OSError, ValueError):
+            return None
+        return record if isinstance(record, dict) and isinstance(record.get("step"), int) else None
+
+    def mark_complete(self, step: int, checkpoint: str | None, reason: str) -> None:
+        """Write the completion record; call only once the checkpoint at ``step`` is on disk."""
+        self.write_json(COMPLETE_FILE, {"step": int(step), "checkpoint": checkpoint, "reason": reason})
+
+    def clear_complete(self) -> None:
+        """Withdraw the completion record before a resumed run trains on (its old final step is stale)."""
+        self.complete_file.unlink(missing_ok=True)
 
     @contextmanager
     def lock(self) -> Iterator[None]:
@@ -135,6 +162,9 @@ class RunDir:
         target = self.path / relative
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = target.with_suffix(target.suffix + ".tmp")
-        tmp.write_text(json.dumps(data, indent=2))
+        with open(tmp, "w") as f:
+            f.write(json.dumps(data, indent=2))
+            f.flush()
+            os.fsync(f.fileno())  # on disk before the rename makes it visible
         os.replace(tmp, target)
         return target
