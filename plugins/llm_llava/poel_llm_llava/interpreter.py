@@ -38,6 +38,7 @@ class AskStats:
 
     attempts: int = 0
     seconds: float = 0.0
+    prompt_tokens: int = 0  # of the last attempt: with an image, its image tokens are counted here
     completion_tokens: int = 0
     fell_back: bool = False
     problems: list[str] = field(default_factory=list)
@@ -130,6 +131,7 @@ class LlavaInterpreter:
         self.last.attempts += 1
         self.last.seconds += reply.seconds
         self.last.completion_tokens += reply.completion_tokens or 0
+        self.last.prompt_tokens = reply.prompt_tokens or 0
 
     # ------------------------------------------------------------------ failing
     def _give_up(

@@ -98,8 +98,8 @@ def test_unknown_fallback_fails_at_construction(smollm2):
 
 
 def test_bad_mmproj_is_a_clear_error(smollm2, threads):
-    """A GGUF that is not a CLIP projector goes through Llava15ChatHandler and fails at load, not at first use."""
-    with pytest.raises(PoelError, match="could not load the CLIP projector"):
+    """A GGUF that is not a CLIP projector fails at load, not at first use, saying what it is."""
+    with pytest.raises(PoelError, match="is not a CLIP projector \\(its GGUF architecture is 'llama'"):
         LlavaInterpreter(model=str(smollm2), mmproj=str(smollm2), n_threads=threads)
 
 
