@@ -8,6 +8,7 @@ Layout::
     RUN/replay/ep_*/      replay chunks (one per episode, .npy per field)
     RUN/checkpoints/ckpt_*/  arrays.npz + state.json
     RUN/eval/step_*.json  evaluations during training
+    RUN/media/step_*/     their goal images, final frames and a few videos (poel_core.report.video)
     RUN/complete.json     the completion record: written (atomically) only after the final checkpoint
 
 A directory is never silently reused with another configuration: starting
