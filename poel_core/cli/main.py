@@ -16,6 +16,7 @@ record are written all the same).
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 import traceback
@@ -57,6 +58,9 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
 
 #: Exit code when stdout was closed under us (128 + SIGPIPE, what a shell reports for a killed writer).
 EXIT_BROKEN_PIPE = 141
+
+#: OS errors the user fixes (space, permissions, a read-only disk): one line and exit 2, not a traceback.
+USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS}
 
 
 def usable_commands(registry: Registry) -> list[Command]:
@@ -112,9 +116,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        _silence_stdout()
-        print("error: stdout was closed before all output was written (everything else finished)",
-              file=sys.stderr)
-        return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        if isinstance(exc, BrokenPipeError):
+            _silence_stdout()
+            print("error: stdout was closed before all output was written (everything else finished)",
+                  file=sys.stderr)
+            return EXIT_BROKEN_PIPE
+        if exc.errno not in USER_ERRNOS:
+            raise
+        if debug:
+            traceback.print_exc()
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"error: {exc.strerror or exc}{where}; files written before it are intact "
+              "(free space or fix the permissions, then rerun; a run continues with --resume)", file=sys.stderr)
+        return 2
 

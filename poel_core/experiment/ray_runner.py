@@ -5,18 +5,46 @@ directory already holds a run is resumed (from its latest checkpoint), a
 complete one is skipped (complete in its run directory, or in the export
 directory ``export`` when one is given), and a failed run is reported
 without stopping the others.
+
+A cluster ``address`` that does not answer within :data:`CONNECT_TIMEOUT_S`
+is a one-line error before Ray is asked (Ray itself would wait for
+minutes), and a watchdog (:mod:`poel_core.experiment.reaper`) ends every
+process the driver's local Ray started, even when the driver is killed.
 """
 
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from ..errors import MissingDependencyError
+from ..errors import ConfigError, MissingDependencyError, PoelError
+from . import reaper
 from .grid import GridRun, completed_in
+
+#: Seconds a ``--ray-address`` has to accept a connection before the grid gives up.
+CONNECT_TIMEOUT_S = 10.0
+
+
+def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """Fail in one line, within ``timeout_s``, when nothing listens at a Ray ``address`` (``HOST:PORT`` or
+    ``ray://HOST:PORT``; ``auto`` is left to Ray)."""
+    if address in ("auto", "local"):
+        return
+    host, _, port = address.split("://", 1)[-1].rstrip("/").rpartition(":")
+    if not host or not port.isdigit():
+        raise ConfigError(f"--ray-address {address!r} is not HOST:PORT",
+                          "e.g. --ray-address 10.0.0.5:6379 or ray://10.0.0.5:10001")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        reason = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise PoelError(f"cannot reach the Ray cluster at {address} within {timeout_s:g} s: {reason}",
+                        "start it ('ray start --head'), check the address and port, or leave out --ray-address "
+                        "to run on local Ray") from None
 
 
 def _task(spec_dict: dict[str, Any]) -> dict[str, Any]:
@@ -62,11 +90,18 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
                                          "install it with: pip install 'ray[default]'") from None
         os.environ.setdefault("RAY_DISABLE_IMPORT_WARNING", "1")
         env = {"env_vars": {"OMP_NUM_THREADS": str(threads_per_run)}}
+        watchdog = None
         if address:
+            check_reachable(address)
             ray.init(address=address, runtime_env=env, log_to_driver=False)
         else:
-            ray.init(num_cpus=max(1, parallel), include_dashboard=False, runtime_env=env, log_to_driver=False,
-                     configure_logging=False)
+            watchdog = reaper.start()  # before Ray starts its processes, so it sees every one
+            try:
+                ray.init(num_cpus=max(1, parallel), include_dashboard=False, runtime_env=env, log_to_driver=False,
+                         configure_logging=False)
+            except BaseException:
+                reaper.stop(watchdog)
+                raise
         try:
             task = ray.remote(num_cpus=1)(_task)
             pending = {task.remote(_with_threads(asdict(r.spec), threads_per_run)): r for r in todo}
@@ -91,6 +126,7 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
                 bar.close()
         finally:
             ray.shutdown()
+            reaper.stop(watchdog)  # whatever shutdown left (agents) ends now
     return [rows[r.spec.logdir] for r in runs]
 
 

@@ -7,18 +7,21 @@ under a hidden temporary name and renamed into place, so a process killed at
 any moment leaves either the complete new checkpoint or none; the previous
 ones stay until a newer one is complete. Loading never executes code from
 the run directory, and a truncated or tampered file is a clear error that
-names the previous good checkpoint.
+names the newest intact checkpoint (one that verifies), or says none is.
+A write that fails (a full disk) removes its temporary directory and leaves
+every older checkpoint as it was.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import shutil
 import tempfile
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +31,8 @@ from ..errors import PoelError
 
 FORMAT = 1
 PREFIX = "ckpt_"
+#: What a run-loop checkpoint holds (see :func:`restore`).
+RUN_KEYS = ("agent", "replay", "rng", "counters")
 
 
 class CheckpointError(PoelError):
@@ -102,15 +107,23 @@ def save(root: Path, step: int, state: Mapping[str, Any], keep: int = 2) -> Path
         shutil.rmtree(stale, ignore_errors=True)
     skeleton, arrays = pack(dict(state))
     tmp = Path(tempfile.mkdtemp(prefix=".tmp_", dir=root))
-    with open(tmp / "arrays.npz", "wb") as f:
-        np.savez(f, **arrays)
-        f.flush()
-        os.fsync(f.fileno())
-    meta = {"format": FORMAT, "step": int(step), "arrays_sha256": _sha256(tmp / "arrays.npz"), "state": skeleton}
-    with open(tmp / "state.json", "w") as f:
-        json.dump(meta, f)
-        f.flush()
-        os.fsync(f.fileno())
+    try:
+        with open(tmp / "arrays.npz", "wb") as f:
+            _write_arrays(f, arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        meta = {"format": FORMAT, "step": int(step), "arrays_sha256": _sha256(tmp / "arrays.npz"), "state": skeleton}
+        with open(tmp / "state.json", "w") as f:
+            json.dump(meta, f)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)  # free what the half-written checkpoint took
+        intact = [p.name for p in list_checkpoints(root)]
+        kept = f"older checkpoints are intact ({', '.join(intact)})" if intact else "no checkpoint was written yet"
+        what = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else exc.strerror or str(exc)
+        raise CheckpointError(f"cannot write the checkpoint at env step {step} in {root}: {what}; {kept}",
+                              "free space (or fix the directory), then continue with --resume") from None
     final = root / f"{PREFIX}{int(step):010d}"
     if final.exists():  # the same step written twice (a resumed run that ended at once)
         shutil.rmtree(final)
@@ -121,11 +134,31 @@ def save(root: Path, step: int, state: Mapping[str, Any], keep: int = 2) -> Path
     return final
 
 
+def _write_arrays(f: Any, arrays: Mapping[str, np.ndarray]) -> None:
+    """The one place that writes array bytes (a test makes it fail as a full disk would)."""
+    np.savez(f, **arrays)
+
+
+def intact_hint(path: Path) -> str:
+    """How to get past a bad checkpoint ``path``: name the newest other one that verifies, or say none does."""
+    for other in reversed([p for p in list_checkpoints(path.parent) if p != path]):
+        try:
+            _read(other)
+        except CheckpointError:
+            continue
+        return f"delete {path} to resume from {other.name}"
+    return "no intact checkpoint is left; start a new run with another --logdir"
+
+
 def load(path: Path) -> tuple[int, dict[str, Any]]:
-    """Read one checkpoint directory; any damage raises :class:`CheckpointError`."""
-    others = [p.name for p in list_checkpoints(path.parent) if p != path]
-    hint = (f"delete {path} to resume from {others[-1]}" if others
-            else "no other checkpoint exists; start a new run with another --logdir")
+    """Read one checkpoint directory; any damage raises :class:`CheckpointError` with :func:`intact_hint`."""
+    try:
+        return _read(path)
+    except CheckpointError as exc:
+        raise CheckpointError(exc.message, intact_hint(path)) from None
+
+
+def _read(path: Path) -> tuple[int, dict[str, Any]]:
     try:
         meta = json.loads((path / "state.json").read_text())
         if meta.get("format") != FORMAT:
@@ -137,7 +170,38 @@ def load(path: Path) -> tuple[int, dict[str, Any]]:
             arrays = {k: data[k] for k in data.files}
         return int(meta["step"]), unpack(meta["state"], arrays)
     except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-        raise CheckpointError(f"checkpoint {path} is damaged: {exc}", hint) from None
+        raise CheckpointError(f"checkpoint {path} is damaged: {exc}") from None
+
+
+def _one_line(exc: BaseException, limit: int = 200) -> str:
+    text = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
+def restore(path: Path, state: Mapping[str, Any], load_agent: Callable[[Any], None],
+            restore_rest: Callable[[Mapping[str, Any]], None]) -> None:
+    """Load a run checkpoint's ``state`` through ``load_agent`` and ``restore_rest``, as one-line errors.
+
+    A state file without one of :data:`RUN_KEYS`, or one whose arrays do not
+    fit this run's agent (a checkpoint of another configuration copied in:
+    a size mismatch), is a :class:`CheckpointError` that names the newest
+    intact checkpoint, instead of a traceback from deep inside the agent.
+    """
+    missing = [k for k in RUN_KEYS if k not in state]
+    if missing:
+        raise CheckpointError(f"checkpoint {path} has no {', '.join(repr(k) for k in missing)} in its state.json",
+                              intact_hint(path))
+    try:
+        load_agent(state["agent"])
+    except (RuntimeError, KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
+        raise CheckpointError(f"checkpoint {path} does not fit this run's agent ({type(exc).__name__}: "
+                              f"{_one_line(exc)}); it was written by another configuration",
+                              f"copy back this run's own checkpoint, or {intact_hint(path)}") from None
+    try:
+        restore_rest(state)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise CheckpointError(f"checkpoint {path} holds a malformed run state ({type(exc).__name__}: "
+                              f"{_one_line(exc)})", intact_hint(path)) from None
 
 
 def load_latest(root: Path) -> tuple[Path, int, dict[str, Any]] | None:

@@ -197,10 +197,13 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         found = checkpoint.load_latest(rd.checkpoints)
         if found is not None:
             path, _, state = found
-            agent.load_state_dict(state["agent"])
-            replay.restore(state["replay"], prune=True)
-            rng.bit_generator.state = state["rng"]
-            counters.update(state["counters"])
+
+            def restore_rest(saved: Mapping[str, Any]) -> None:
+                rng.bit_generator.state = saved["rng"]
+                counters.update(dict(saved["counters"]))
+                replay.restore(saved["replay"], prune=True)
+
+            checkpoint.restore(path, state, agent.load_state_dict, restore_rest)  # a bad one is one line
             last_ckpt = path.name
             metrics.truncate_after(rd.metrics, counters["step"], rd.tb)
         else:
@@ -249,6 +252,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
 
     limit = float(run_cfg.get("time_limit", 0))
     stop = False
+    rd.clear_complete()  # rewritten below once this call's final checkpoint is on disk
     rd.clear_complete()  # rewritten below once this call's final checkpoint is on disk
     try:
         while counters["step"] < opts.steps and not stop:
@@ -329,6 +333,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             if last_eval is not None:
                 postfix["eval"] = f"{last_eval['categories']['all']:.2f}"
             progress.update(step, postfix)
+        if counters["step"] >= opts.steps or stop:  # the final checkpoint is on disk: only now is the run complete
+            rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if counters["step"] >= opts.steps or stop:  # the final checkpoint is on disk: only now is the run complete
             rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if last_eval is None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -111,7 +111,11 @@ class RunDir:
         except OSError as exc:
             raise ConfigError(f"cannot create run directory {self.path}: {exc.strerror}",
                               "choose a --logdir you can write to") from None
-        fd = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ConfigError(f"cannot write to run directory {self.path}: {exc.strerror}",
+                              "choose a --logdir you can write to") from None
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -134,8 +138,13 @@ class RunDir:
         except json.JSONDecodeError as exc:
             raise PoelError(f"{self.run_file} is not valid JSON: {exc}", "the run directory was modified") from None
 
-    def prepare(self, meta: Mapping[str, Any], resume: bool) -> bool:
-        """Create or check the directory for ``meta``; returns True when an existing run continues."""
+    def prepare(self, meta: Mapping[str, Any], resume: bool, may_change: Sequence[str] = ()) -> bool:
+        """Create or check the directory for ``meta``; returns True when an existing run continues.
+
+        ``may_change``: dotted keys (e.g. ``config.method.purpose``) a resume
+        may change; when one does, run.json is rewritten with ``meta``, so the
+        file always describes the run as it continues.
+        """
         if resume and not self.exists():
             raise ConfigError(f"--resume: {self.path} holds no run to continue",
                               "check the --logdir, or leave out --resume to start a new run there")
@@ -144,19 +153,25 @@ class RunDir:
                 raise ConfigError(f"run directory {self.path} already holds a run",
                                   "pass --resume to continue it, or choose another --logdir")
             diffs = differences(self.read(), meta)
-            if diffs:
+            fixed = [d for d in diffs if not d.split(":", 1)[0].startswith(tuple(may_change))]
+            if fixed:
                 raise ConfigError(
-                    f"run directory {self.path} was made with a different configuration: " + "; ".join(diffs),
+                    f"run directory {self.path} was made with a different configuration: " + "; ".join(fixed),
                     "resume with the original options, or choose another --logdir",
                 )
+            if diffs:
+                self._write_meta(meta)
             return True
         if self.path.exists() and any(p.name != LOCK_FILE for p in self.path.iterdir()):
             raise ConfigError(f"{self.path} exists and is not a poel run directory", "choose another --logdir")
         self.path.mkdir(parents=True, exist_ok=True)
+        self._write_meta(meta)
+        return False
+
+    def _write_meta(self, meta: Mapping[str, Any]) -> None:
         tmp = self.run_file.with_suffix(".tmp")
         tmp.write_text(json.dumps(dict(meta), indent=2))
         os.replace(tmp, self.run_file)
-        return False
 
     def write_json(self, relative: str, data: Any) -> Path:
         """Atomically write a JSON file inside the run directory."""
