@@ -253,7 +253,6 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
     limit = float(run_cfg.get("time_limit", 0))
     stop = False
     rd.clear_complete()  # rewritten below once this call's final checkpoint is on disk
-    rd.clear_complete()  # rewritten below once this call's final checkpoint is on disk
     try:
         while counters["step"] < opts.steps and not stop:
             step0 = counters["step"]
@@ -333,8 +332,6 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             if last_eval is not None:
                 postfix["eval"] = f"{last_eval['categories']['all']:.2f}"
             progress.update(step, postfix)
-        if counters["step"] >= opts.steps or stop:  # the final checkpoint is on disk: only now is the run complete
-            rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if counters["step"] >= opts.steps or stop:  # the final checkpoint is on disk: only now is the run complete
             rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if last_eval is None:
