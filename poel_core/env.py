@@ -196,6 +196,13 @@ ENV_ID = "poel/Tabletop-v0"
 
 
 def register() -> None:
-    """Register ``poel/Tabletop-v0`` with Gymnasium (idempotent)."""
+    """Register ``poel/Tabletop-v0`` with Gymnasium (idempotent).
+
+    ``max_episode_steps`` is the scene's episode length, so ``env.spec`` tells
+    wrappers and libraries how long an episode is; ``gymnasium.make`` then adds
+    its ``TimeLimit``, which truncates on the same step as the env itself. For
+    other lengths pass both: ``episode_length=N, max_episode_steps=N``.
+    """
     if ENV_ID not in gym.registry:
-        gym.register(ENV_ID, entry_point="poel_core.env:TabletopEnv")
+        gym.register(ENV_ID, entry_point="poel_core.env:TabletopEnv",
+                     max_episode_steps=DEFAULT_SCENE.episode_length)

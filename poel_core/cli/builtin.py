@@ -11,7 +11,7 @@ from ..errors import ConfigError, PoelError
 from ..options import setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
-from . import bench_sim, goals, output, report
+from . import agent_file, bench_sim, goals, output, report
 
 GROUP_HELP = {
     "goals": "the 24 evaluation goals: list, render, verify",
@@ -28,6 +28,7 @@ def commands() -> list[Command]:
         Command("demo", "the main job with offline defaults (what 'make demo' runs)", _demo_args, _demo, "core"),
         *goals.commands(),
         *bench_sim.commands(),
+        *agent_file.commands(),
         *report.commands(),
     ] + _run_commands() + _experiment_commands()
 
@@ -53,6 +54,9 @@ def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", default="cpu", help="agent preset (default: cpu)")
     p.add_argument("--steps", type=int, default=2000, help="env steps of the training run (default: 2000)")
     p.add_argument("--logdir", default="runs/demo", help="run directory (default: runs/demo; resumed if present)")
+    p.add_argument("--trained-dir", default="runs/demo-trained",
+                   help="where the shipped trained agent's evaluation and videos go (default: runs/demo-trained)")
+    p.add_argument("--no-trained", action="store_true", help="skip the shipped trained agent; only the short run")
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -63,8 +67,11 @@ def _demo(args: argparse.Namespace) -> int:
     from ..experiment.results import collect, results_table, table_markdown, write_tables
     from ..launch import LaunchSpec, launch
 
-    print(f"POEL demo: purpose {args.purpose!r}, {args.sim} + {args.detector} detector + {args.interpreter} "
-          f"interpreter, {args.steps} env steps of the {args.config!r} preset -> {args.logdir}")
+    if not args.no_trained:
+        _demo_trained(args.config, Path(args.trained_dir))
+    print(f"POEL demo{'' if args.no_trained else ', part 2 (the pipeline)'}: purpose {args.purpose!r}, {args.sim} + "
+          f"{args.detector} detector + {args.interpreter} interpreter, {args.steps} env steps of the "
+          f"{args.config!r} preset -> {args.logdir}")
     spec = LaunchSpec(sim=args.sim, agent="lexa", preset=args.config, method="poel", purpose=args.purpose,
                       detector=args.detector, interpreter=args.interpreter, steps=args.steps, logdir=args.logdir,
                       resume=(Path(args.logdir) / "run.json").exists(),
@@ -78,7 +85,47 @@ def _demo(args: argparse.Namespace) -> int:
     print()
     print(table_markdown(rows))
     print("\nwrote: " + ", ".join(str(f) for f in files + figs))
+    if not args.no_trained:
+        print(f"({args.steps} env steps show the pipeline, not learning: the trained agent's table is part 1, "
+              f"in {args.trained_dir})")
     return 0
+
+
+def _demo_trained(preset: str, out: Path) -> None:
+    """The trained agent the lexa plugin ships for ``preset``, on the 24 goals: table, JSON and per-goal videos.
+
+    This is the table a newcomer should see first: the short demo run only shows the pipeline (2000 steps
+    train nothing yet), while the shipped agent had 100,000 steps (see docs/results.md).
+    """
+    from ..report import video
+    from ..run import evaluate_run
+    from ..run.agentfile import read, trained_agent
+
+    path = trained_agent("lexa", preset)
+    if path is None:
+        print(f"(the lexa plugin ships no trained agent for the {preset!r} preset; skipping that part)")
+        return
+    shipped = read(path)
+    print(f"POEL demo, part 1: the shipped trained LEXA agent ({shipped.step:,} env steps of the {preset!r} preset "
+          f"on {shipped.sim}; {path.name}) on the 24 goals, 1 episode each -> {out}")
+    recorder = video.MediaRecorder(size=128) if video.encoder_available() else None
+    result = evaluate_run(path, episodes=1, recorder=recorder)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "eval.json").write_text(json.dumps(result, indent=2))
+    rows = [[goal, f"{value:.2f}"] for goal, value in result["goals"].items()]
+    print(output.table(["goal", "success"], rows))
+    print()
+    print(output.table(["category", "success"], [[k, f"{v:.2f}"] for k, v in result["categories"].items()]))
+    if shipped.evaluation is not None:
+        print(f"(its evaluation in training, {shipped.evaluation['episodes']} episodes per goal: all "
+              f"{shipped.evaluation['categories']['all']:.2f}; 'poel eval {path} --episodes 3' repeats it)")
+    if recorder is not None:
+        manifest = video.save(out / "videos", recorder.episodes, "mp4",
+                              {k: result[k] for k in ("run", "checkpoint", "step", "sim", "agent", "start")})
+        print(f"wrote {out / 'eval.json'} and {len(recorder.episodes)} videos, one per goal, in {manifest.parent}")
+    else:
+        print(f"wrote {out / 'eval.json'} (no videos: install imageio and imageio-ffmpeg for them)")
+    print()
 
 
 # ---------------------------------------------------------------- plugins

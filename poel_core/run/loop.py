@@ -24,7 +24,7 @@ import numpy as np
 from ..agent import EnvSpec, EpisodePlan
 from ..errors import ConfigError, PoelError
 from ..reward import RewardContext
-from . import checkpoint, metrics
+from . import agentfile, checkpoint, metrics
 from .config import resolve_config
 from .evaluate import evaluate, select_goals
 from .replay import Replay
@@ -351,23 +351,18 @@ def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
 def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
                  progress: Callable[[str], None] | None = None, start: str | None = None,
                  recorder: Any = None) -> dict[str, Any]:
-    """Evaluate the latest checkpoint of a run directory on the goal suite (from home, or near ``start``).
+    """Evaluate a run directory's latest checkpoint, or an agent file, on the goal suite (from home or ``start``).
 
     ``recorder``: a :class:`poel_core.run.evaluate.Recorder` that receives frames (for ``poel eval --video``).
     """
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
-    rd = RunDir(logdir)
-    meta = rd.read()
+    meta, name, step, load = _trained(logdir)
     cfg = meta["config"]
-    found = checkpoint.load_latest(rd.checkpoints)
-    if found is None:
-        raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
-    path, step, state = found
     env = make_env(meta["sim"], cfg)
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
-        agent.load_state_dict(state["agent"])
+        load(agent)
         cubes = [c.name for c in env.scene.cubes]
         if start is not None and start not in cubes:
             raise ConfigError(f"--start {start!r} is not a cube of the scene", f"choose one of: {', '.join(cubes)}")
@@ -375,5 +370,20 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
                           action_repeat=int(cfg["env"]["action_repeat"]), start=start, recorder=recorder)
     finally:
         env.close()
-    return {"run": str(rd.path), "checkpoint": path.name, "step": step, "sim": meta["sim"], "agent": meta["agent"],
+    return {"run": str(Path(logdir)), "checkpoint": name, "step": step, "sim": meta["sim"], "agent": meta["agent"],
             **result}
+
+
+def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[Any], None]]:
+    """A run directory's latest checkpoint, or an agent file: (run meta, name, env step, load into an agent)."""
+    if agentfile.is_agent_file(source):
+        shipped = agentfile.read(source)
+        meta = {"sim": shipped.sim, "agent": shipped.agent, "seed": shipped.seed, "config": shipped.config}
+        return meta, shipped.path.name, shipped.step, lambda agent: agent.load_network_state(shipped.networks)
+    rd = RunDir(source)
+    meta = rd.read()
+    found = checkpoint.load_latest(rd.checkpoints)
+    if found is None:
+        raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
+    path, step, state = found
+    return meta, path.name, step, lambda agent: agent.load_state_dict(state["agent"])

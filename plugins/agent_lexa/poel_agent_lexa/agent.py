@@ -309,6 +309,24 @@ class LexaAgent:
         out["torch_rng"] = torch.get_rng_state().numpy().copy()
         return out
 
+    def network_state(self) -> dict[str, Any]:
+        """The networks alone (no optimiser moments, counters or RNG): what acting and evaluating need.
+
+        A third of a checkpoint's size, so a trained agent can ship in a package (``poel export-agent``).
+        """
+        out: dict[str, Any] = {name: to_numpy(getattr(self, name).state_dict())
+                               for name in ("wm", "explorer", "achiever", "distance")}
+        out["terms"] = {n: to_numpy(t.state_dict()) for n, t in self.terms.items() if isinstance(t, nn.Module)}
+        return out
+
+    def load_network_state(self, state: Mapping[str, Any]) -> None:
+        """Inverse of :meth:`network_state`; a missing or misshapen tensor raises (the config must match)."""
+        for name in ("wm", "explorer", "achiever", "distance"):
+            getattr(self, name).load_state_dict(to_torch(state[name], str(self.device)))
+        for n, t in self.terms.items():
+            if isinstance(t, nn.Module):
+                t.load_state_dict(to_torch(state["terms"][n], str(self.device)))
+
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         for name, obj in self._modules().items():
             if isinstance(obj, list):

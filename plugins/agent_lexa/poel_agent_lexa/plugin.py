@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from poel_core import AgentBackend, hookimpl
 
 from .presets import PRESETS
+
+#: Trained agent files shipped with the plugin, by preset (``poel demo`` evaluates the cpu one). Made from
+#: scratch by the 100,000-step LEXA run of docs/results.md and ``poel export-agent RUN -o <this path>``.
+TRAINED = {"cpu": Path(__file__).parent / "data" / "lexa-cpu-pybullet.safetensors"}
 
 
 def _make(spec, config, device: str = "cpu", seed: int = 0):
@@ -14,6 +20,7 @@ def _make(spec, config, device: str = "cpu", seed: int = 0):
 
 
 _make.presets = PRESETS  # type: ignore[attr-defined]
+_make.trained = TRAINED  # type: ignore[attr-defined]
 
 
 @hookimpl
