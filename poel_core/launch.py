@@ -11,11 +11,14 @@ the run directory records what was detected, selected and why.
 from __future__ import annotations
 
 import copy
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
 from .methods import FocusMetrics, InitialPositions, get_method, resolve
+from .options import BackendOptions, resolve_all, set_only, split
 from .scene import DEFAULT_SCENE
 
 
@@ -36,13 +39,29 @@ class LaunchSpec:
     seed: int = 0
     logdir: str = ""
     resume: bool = False
-    overrides: list[str] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)  # config keys and backend options (sim.*, detector.*, ...)
     device: str = "cpu"
     progress: bool = True
 
     def default_logdir(self) -> str:
         tag = self.method or "custom"
         return f"runs/{self.agent}-{tag}-{self.preset}-{self.sim}-s{self.seed}"
+
+    def backends(self) -> dict[str, str]:
+        """The backend of each option section (``--set sim.*`` goes to ``self.sim``, and so on)."""
+        return {"sim": self.sim, "detector": self.detector, "interpreter": self.interpreter, "speech": self.speech}
+
+    def backend_options(self) -> BackendOptions:
+        """The ``--set`` backend options, checked against the records; a resume starts from the saved ones."""
+        sets, _ = split(self.overrides)
+        saved = None
+        run_file = Path(self.logdir or self.default_logdir()) / "run.json"
+        if self.resume and run_file.exists():
+            try:
+                saved = json.loads(run_file.read_text()).get("options")
+            except (OSError, ValueError):
+                saved = None  # the run loop reports a broken run.json
+        return resolve_all(sets, self.backends(), saved=saved)
 
 
 class _SavePurpose:
@@ -55,7 +74,7 @@ class _SavePurpose:
         rundir.write_json("purpose.json", self.record)
 
 
-def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any) -> dict[str, Any]:
+def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any, options: BackendOptions) -> dict[str, Any]:
     """Detections (and, for purpose methods, the interpretation) on the scene's first frame."""
     from .purpose import run_pipeline, transcribe
     from .registry import get_registry
@@ -64,21 +83,22 @@ def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any) -> dict[str, Any]
     if spec.purpose_audio:
         if spec.purpose:
             raise ConfigError("both --purpose and --purpose-audio given", "pass only one of them")
-        text, source = transcribe(spec.purpose_audio, spec.speech), "speech"
+        text, source = transcribe(spec.purpose_audio, spec.speech, options=options["speech"]), "speech"
         log(f"heard purpose: {text!r}")
     if needs_purpose and not text:
         raise ConfigError(f"method {spec.method!r} needs a purpose",
                           'pass --purpose "learn to manipulate blue objects" (or --purpose-audio FILE)')
     registry = get_registry()
-    sim = registry.create("simulator", spec.sim)
+    sim = registry.create("simulator", spec.sim, **options["sim"])
     try:
         sim.reset(seed=spec.seed)
         if text:
-            result = run_pipeline(text, sim, spec.detector, spec.interpreter, source, registry)
+            result = run_pipeline(text, sim, spec.detector, spec.interpreter, source, registry,
+                                  interpreter_options=options["interpreter"], detector_options=options["detector"])
             detections, interpretation = result.detections, result.interpretation.to_dict()
         else:
             frame = sim.render(depth=True, segmentation=True)
-            detections = registry.create("detector", spec.detector).detect(frame, simulator=sim)
+            detections = registry.create("detector", spec.detector, **options["detector"]).detect(frame, simulator=sim)
             interpretation = None
     finally:
         sim.close()
@@ -94,7 +114,8 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
     """Resolve, interpret the purpose, and run (or resume) one training run; returns the final evaluation."""
     from .run import RunOptions, run
 
-    cfg = resolve(spec.agent, spec.preset, spec.method, spec.overrides, spec.purpose)
+    options = spec.backend_options()  # every --set checked before any work
+    cfg = resolve(spec.agent, spec.preset, spec.method, split(spec.overrides)[1], spec.purpose)
     cubes = tuple(c.name for c in DEFAULT_SCENE.cubes)
     relevant: list[str] = []
     detected: list[str] = []
@@ -102,7 +123,7 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
     init = cfg["env"]["init"]
     needs_purpose = spec.method is not None and get_method(spec.method).purpose
     if needs_purpose or init != "home" or spec.purpose or spec.purpose_audio:
-        record = _pipeline(spec, needs_purpose or init == "near_relevant", log)
+        record = _pipeline(spec, needs_purpose or init == "near_relevant", log, options)
         detected = [d["label"] for d in record["detections"]]
         if record["interpretation"] is not None:
             relevant = list(record["interpretation"]["relevant"])
@@ -118,6 +139,6 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
     steps = spec.steps if spec.steps is not None else int(cfg["run"]["steps"])
     opts = RunOptions(sim=spec.sim, agent=spec.agent, preset=spec.preset, steps=steps, seed=spec.seed,
                       logdir=spec.logdir or spec.default_logdir(), resume=spec.resume, device=spec.device,
-                      progress=spec.progress, config=cfg, callbacks=callbacks,
+                      progress=spec.progress, config=cfg, callbacks=callbacks, options=set_only(options),
                       relevant=[n for n in relevant if n in cubes], detected=[n for n in detected if n in cubes])
     return run(opts)

@@ -60,10 +60,24 @@ METHODS: dict[str, Method] = {
 
 #: Reward-head options sized from the world model (a head as wide as its features' MLPs).
 _HEAD_TERMS = ("purpose_proximity", "purpose_lifting", "env_change")
-#: The purpose heads' own options, written into the config so that ``--set`` can change them:
-#: ``soft`` rewards the head's probability instead of its thresholded label, ``balance`` caps the
-#: weight of the rare positive labels in the head's loss (1 keeps the probability calibrated).
-_PURPOSE_HEAD_OPTIONS = {"soft": False, "balance": 10.0}
+
+
+def declared_defaults(term: str) -> dict[str, Any]:
+    """The defaults of the options reward ``term`` declares in its record (``{}`` when it is not installed).
+
+    A method writes them into the config, so that ``--set
+    agent.explorer.reward_options.<term>.<option>=V`` can change them and
+    ``run.json`` records them; a missing plugin is reported by the agent
+    when it builds the term, not here.
+    """
+    from .errors import UnknownBackendError
+    from .registry import get_registry
+
+    try:
+        backend = get_registry().get("reward", term)
+    except UnknownBackendError:
+        return {}
+    return {o.name: o.default for o in backend.options if o.default is not None}
 
 
 def get_method(name: str) -> Method:
@@ -89,9 +103,8 @@ def apply_method(cfg: Mapping[str, Any], method: str, purpose: str = "") -> dict
         for term in m.rewards:
             if term in _HEAD_TERMS:
                 options.setdefault(term, {"units": min(units, 256), "layers": 2})
-            if term.startswith("purpose_"):
-                for key, value in _PURPOSE_HEAD_OPTIONS.items():
-                    options[term].setdefault(key, value)
+            for key, value in declared_defaults(term).items():
+                options.setdefault(term, {}).setdefault(key, value)
     out["method"] = {"name": m.name, "purpose": purpose if m.purpose else "", "detector": "", "interpreter": "",
                      "relevant": [], "detected": []}
     return out

@@ -39,12 +39,14 @@ class PurposeResult:
         }
 
 
-def transcribe(audio: str, speech: str = "sphinx", registry: Registry | None = None) -> str:
-    """Speech to text with the scene's vocabulary."""
+def transcribe(audio: str, speech: str = "sphinx", registry: Registry | None = None,
+               options: dict[str, Any] | None = None) -> str:
+    """Speech to text with the scene's vocabulary; ``options`` go to the speech backend's factory."""
     from .speech import scene_vocabulary
 
     reg = registry or get_registry()
-    return reg.create("speech", speech).transcribe(audio, vocabulary=scene_vocabulary(DEFAULT_SCENE.objects)).text
+    stt = reg.create("speech", speech, **(options or {}))
+    return stt.transcribe(audio, vocabulary=scene_vocabulary(DEFAULT_SCENE.objects)).text
 
 
 def run_pipeline(
@@ -55,11 +57,12 @@ def run_pipeline(
     source: str = "text",
     registry: Registry | None = None,
     interpreter_options: dict[str, Any] | None = None,
+    detector_options: dict[str, Any] | None = None,
 ) -> PurposeResult:
     """Detect objects in the simulator's current frame and interpret the purpose over them."""
     reg = registry or get_registry()
     frame = simulator.render(depth=True, segmentation=True)
-    detections = reg.create("detector", detector).detect(frame, simulator=simulator)
+    detections = reg.create("detector", detector, **(detector_options or {})).detect(frame, simulator=simulator)
     if not detections:
         raise PoelError(f"the {detector!r} detector found no objects in the scene",
                         "check the simulator's camera, or try --detector oracle")

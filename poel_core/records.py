@@ -26,13 +26,83 @@ import numpy as np
 # --------------------------------------------------------------------------
 
 
+_TRUE, _FALSE = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
+
+
+@dataclass(frozen=True)
+class Option:
+    """One typed option a backend takes as a keyword argument of its factory.
+
+    Declared in the backend record so that ``poel plugins`` can list it and
+    ``--set <section>.<name>=VALUE`` can check it before anything is built.
+    ``type`` is ``str``, ``int``, ``float`` or ``bool``; ``default`` None
+    means "not set": the factory's own default (or ``env``) applies.
+    ``choices`` limits the values; ``env`` names an environment variable
+    read when the option is not set (a documented fallback, nothing more).
+    """
+
+    name: str
+    type: type = str
+    default: Any = None
+    help: str = ""
+    choices: tuple[Any, ...] = ()
+    env: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ValueError(f"option name {self.name!r} must be a Python identifier (it becomes a keyword argument)")
+        if self.type not in (str, int, float, bool):
+            raise ValueError(f"option {self.name!r}: type must be str, int, float or bool, not {self.type!r}")
+        object.__setattr__(self, "choices", tuple(self.choices))
+        if self.default is not None:
+            object.__setattr__(self, "default", self.parse(self.default))
+
+    def parse(self, raw: Any, where: str = "") -> Any:
+        """``raw`` (a CLI string, or a JSON value read back from run.json) as this option's type.
+
+        A value of the wrong type or outside ``choices`` raises ``ValueError``
+        with a message that names the option and what it accepts.
+        """
+        where = where or self.name
+        value: Any = raw
+        if self.type is bool:
+            if not isinstance(raw, bool):
+                low = str(raw).strip().lower()
+                if low not in _TRUE | _FALSE:
+                    raise ValueError(f"{where} expects true or false, got {raw!r}")
+                value = low in _TRUE
+        elif self.type in (int, float):
+            try:
+                number = float(raw) if not isinstance(raw, bool) else float("nan")
+            except (TypeError, ValueError):
+                number = float("nan")
+            if number != number or number in (float("inf"), float("-inf")):
+                raise ValueError(f"{where} expects a {'whole ' if self.type is int else ''}number, got {raw!r}")
+            if self.type is int:
+                if not number.is_integer():
+                    raise ValueError(f"{where} expects a whole number, got {raw!r}")
+                number = int(number)
+            value = number
+        else:
+            value = str(raw)
+        if self.choices and value not in self.choices:
+            raise ValueError(f"{where} is {value!r}; choose one of: {', '.join(map(str, self.choices))}")
+        return value
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "type": self.type.__name__, "default": self.default, "help": self.help,
+                "choices": list(self.choices), "env": self.env}
+
+
 @dataclass(frozen=True)
 class Backend:
     """One backend a plugin offers.
 
     ``factory(**options)`` builds it; heavy imports belong inside the factory
     so that listing plugins stays fast and a missing dependency only fails
-    when that backend is used.
+    when that backend is used. ``options`` declares the keyword options a
+    user may set (``--set sim.<name>=VALUE`` for a simulator, and so on);
+    a backend that declares none takes none from the command line.
     """
 
     kind: ClassVar[str] = "backend"
@@ -41,6 +111,7 @@ class Backend:
     factory: Callable[..., Any]
     description: str
     capabilities: frozenset[str] = frozenset()
+    options: tuple[Option, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
@@ -49,6 +120,18 @@ class Backend:
                 "(letters, digits, '_' or '-')"
             )
         object.__setattr__(self, "capabilities", frozenset(self.capabilities))
+        object.__setattr__(self, "options", tuple(self.options))
+        seen: set[str] = set()
+        for opt in self.options:
+            if not isinstance(opt, Option):
+                raise TypeError(f"{self.kind} {self.name!r}: options must be Option records, got {opt!r}")
+            if opt.name in seen:
+                raise ValueError(f"{self.kind} {self.name!r} declares option {opt.name!r} twice")
+            seen.add(opt.name)
+
+    def option(self, name: str) -> Option | None:
+        """The declared option ``name``, or None."""
+        return next((o for o in self.options if o.name == name), None)
 
 
 @dataclass(frozen=True)

@@ -117,5 +117,5 @@ def test_describe_rows():
     rows = {r["plugin"]: r for r in reg.describe()}
     assert rows["sims"]["status"] == "ok" and rows["sims"]["version"] == "1.2"
     assert rows["sims"]["backends"][0] == {"kind": "simulator", "name": "s", "description": "sim s",
-                                          "capabilities": []}
+                                          "capabilities": [], "options": []}
     assert rows["typo"]["status"] == "failed" and rows["typo"]["error"]

@@ -9,6 +9,7 @@ from typing import Any
 
 from ..errors import ConfigError, PoelError
 from ..options import setting_key
+from ..options import setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
 from . import agent_file, bench_sim, goals, output, report
@@ -163,24 +164,27 @@ def _purpose_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", help="take the objects from this simulator's ground truth")
     p.add_argument("--audio", help="a WAV file with the spoken purpose (needs a speech plugin)")
     p.add_argument("--speech", default="sphinx", help="speech backend for --audio (default: sphinx)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="a backend option: interpreter.KEY (e.g. interpreter.model=PATH for llava), speech.KEY, "
+                   "sim.KEY (with --sim); 'poel plugins' lists each backend's options (repeatable)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                   help="option passed to the interpreter backend (repeatable)")
-    model = p.add_argument_group("model interpreters (e.g. llava); each flag is the interpreter option of its name")
-    model.add_argument("--model", help="GGUF file to run in process, or the server's model name with --server")
-    model.add_argument("--mmproj", help="CLIP projector GGUF of an in-process LLaVA model")
-    model.add_argument("--server", help="URL of a local model server, e.g. http://127.0.0.1:11434")
-    model.add_argument("--api", choices=["ollama", "openai"], help="the server's API (default: guessed from the port)")
+                   help="the same as --set interpreter.KEY=VALUE (repeatable)")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
-MODEL_FLAGS = ("model", "mmproj", "server", "api")
+def purpose_options(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
+    """The checked backend options of ``poel purpose``: ``--set`` items plus ``--option`` for the interpreter."""
+    from ..options import resolve_all, split
 
-
-def interpreter_options(args: argparse.Namespace) -> dict[str, Any]:
-    """--option KEY=VALUE pairs plus the model flags that were given (flags win)."""
-    options = parse_options(args.option)
-    options.update({k: getattr(args, k) for k in MODEL_FLAGS if getattr(args, k, None) is not None})
-    return options
+    for item in args.option:
+        if "=" not in item:
+            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
+    sets, rest = split(list(args.set) + [f"interpreter.{item}" for item in args.option])
+    if rest:
+        raise ConfigError(f"--set {rest[0]!r} is not a backend option",
+                          "poel purpose takes interpreter.KEY=VALUE, speech.KEY=VALUE and sim.KEY=VALUE")
+    backends = {"interpreter": args.interpreter, "speech": args.speech} | ({"sim": args.sim} if args.sim else {})
+    return resolve_all(sets, backends)
 
 
 def parse_options(items: list[str]) -> dict[str, Any]:
@@ -197,14 +201,14 @@ def parse_options(items: list[str]) -> dict[str, Any]:
     return out
 
 
-def scene_objects(spec: str | None, sim: str | None) -> list[SceneObject]:
+def scene_objects(spec: str | None, sim: str | None, sim_options: dict[str, Any] | None = None) -> list[SceneObject]:
     """The interpreter's input: given names, a JSON file, a simulator's scene, or the default scene."""
     from ..scene import DEFAULT_SCENE
 
     if spec and sim:
         raise ConfigError("--objects and --sim both given", "pass only one of them")
     if sim:
-        simulator = get_registry().create("simulator", sim)
+        simulator = get_registry().create("simulator", sim, **(sim_options or {}))
         try:
             return list(simulator.scene.objects)
         finally:
@@ -239,26 +243,20 @@ def _purpose(args: argparse.Namespace) -> int:
     registry = get_registry()
     if args.audio and args.text:
         raise ConfigError("both a purpose text and --audio given", "pass only one of them")
-    objects = scene_objects(args.objects, args.sim)
+    options = purpose_options(args)  # every option checked before any backend is built
+    objects = scene_objects(args.objects, args.sim, options.get("sim"))
     source = "text"
     if args.audio:
         from ..speech import scene_vocabulary
 
-        stt = registry.create("speech", args.speech)
+        stt = registry.create("speech", args.speech, **options["speech"])
         heard = stt.transcribe(args.audio, vocabulary=scene_vocabulary(objects))
         text, source = heard.text, "speech"
     elif args.text:
         text = args.text
     else:
         raise ConfigError("no purpose given", "pass it as text, e.g. poel purpose \"learn to lift blue cubes\"")
-    options = interpreter_options(args)
-    try:
-        interpreter = registry.create("interpreter", args.interpreter, **options)
-    except TypeError as exc:  # a backend that takes no such option (e.g. --model given to rule)
-        if not options:
-            raise
-        raise ConfigError(f"interpreter {args.interpreter!r} does not take these options: {exc}",
-                          "drop them, or choose an interpreter that takes them (e.g. --interpreter llava)") from None
+    interpreter = registry.create("interpreter", args.interpreter, **options["interpreter"])
     result = registry.check_interpretation(args.interpreter, interpreter.interpret(text, objects))
     payload = result.to_dict() | {"source": source}
     if args.json:

@@ -54,7 +54,8 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
                    help="also run POEL's ablations (poel-blue-rewards-only, poel-blue-starts-only)")
     p.add_argument("--detector", default="oracle")
     p.add_argument("--interpreter", default="rule")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every run")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override or backend option (sim.KEY, detector.KEY, interpreter.KEY) for every run")
     p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
     p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
     p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
@@ -86,6 +87,8 @@ def _experiment(args: argparse.Namespace) -> int:
                             lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
                             interpreter=args.interpreter, agent=args.agent, device=args.device,
                             ablations=args.ablations)
+    if runs:
+        runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
     if args.dry_run:
         print(output.table(["label", "seed", "run directory", "status"],
                            [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))

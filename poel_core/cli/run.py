@@ -25,7 +25,9 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--logdir", default=None, help="run directory (default: runs/<agent>-<config>-<sim>-s<seed>)")
     p.add_argument("--resume", action="store_true", help="continue the run in --logdir")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, or set a backend option: sim.KEY, detector.KEY, interpreter.KEY, "
+                   "speech.KEY ('poel plugins' lists them)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default: cpu)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the final evaluation as JSON")

@@ -62,13 +62,16 @@ class RunOptions:
     extra: Mapping[str, Any] = field(default_factory=dict)
     callbacks: Sequence[Any] = ()
     config: Mapping[str, Any] | None = None  # a resolved config instead of preset + overrides
+    #: backend options by section (``{"sim": {...}}``, see :mod:`poel_core.options`), saved in run.json
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
 
-def make_env(sim: str, cfg: Mapping[str, Any]) -> Any:
+def make_env(sim: str, cfg: Mapping[str, Any], sim_options: Mapping[str, Any] | None = None) -> Any:
     from ..env import TabletopEnv
 
     env_cfg = cfg["env"]
-    return TabletopEnv(sim=sim, obs_mode=env_cfg["obs_mode"], episode_length=env_cfg["episode_length"])
+    return TabletopEnv(sim=sim, obs_mode=env_cfg["obs_mode"], episode_length=env_cfg["episode_length"],
+                       sim_options=dict(sim_options or {}))
 
 
 def make_agent(name: str, spec: EnvSpec, cfg: Mapping[str, Any], device: str, seed: int) -> Any:
@@ -171,10 +174,12 @@ def run(opts: RunOptions) -> dict[str, Any]:
 
 def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, Any]:
     meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
+    if any(opts.options.values()):  # a run without backend options keeps the run.json it always had
+        meta["options"] = {k: dict(v) for k, v in opts.options.items() if v}
     # a missing or different run to resume fails before any work
     resumed = rd.prepare(meta, True) if opts.resume else False
     # env and agent first: a config the agent refuses fails before a new run directory is written
-    env = make_env(opts.sim, cfg)
+    env = make_env(opts.sim, cfg, opts.options.get("sim"))
     try:
         select_goals(env.scene, cfg["run"]["eval_goals"])  # a bad goal list fails now, not after training
         spec = EnvSpec.from_env(env)
@@ -359,7 +364,7 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
         raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
     meta, name, step, load = _trained(logdir)
     cfg = meta["config"]
-    env = make_env(meta["sim"], cfg)
+    env = make_env(meta["sim"], cfg, meta.get("options", {}).get("sim"))  # the run's own simulator options
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
         load(agent)

@@ -43,9 +43,11 @@ SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
 
 WHERE_TO_GET_WEIGHTS = (
     "get LLaVA-v1.5-7B 4-bit as a GGUF pair (ggml-model-q4_k.gguf + mmproj-model-f16.gguf from "
-    "https://huggingface.co/mys/ggml_llava-v1.5-7b) and pass --model PATH --mmproj PATH "
+    "https://huggingface.co/mys/ggml_llava-v1.5-7b) and pass --set interpreter.model=PATH "
+    "--set interpreter.mmproj=PATH "
     "(or POEL_LLAVA_MODEL / POEL_LLAVA_MMPROJ); or serve it with Ollama (ollama pull llava:7b-v1.5-q4_0) "
-    "or a llamafile (llava-v1.5-7b-q4.llamafile) and pass --server URL --api ollama|openai"
+    "or a llamafile (llava-v1.5-7b-q4.llamafile) and pass --set interpreter.server=URL "
+    "--set interpreter.api=ollama|openai"
 )
 
 
@@ -114,7 +116,7 @@ class Settings:
                 raise ConfigError(f"server {self.server!r} is not an http(s) URL", "write it as http://127.0.0.1:11434")
             if self.mmproj:
                 raise ConfigError("mmproj applies to an in-process model, not to a server",
-                                  "drop --mmproj, or drop --server to run the GGUF in process")
+                                  "drop interpreter.mmproj, or drop interpreter.server to run the GGUF in process")
         elif not self.model:
             raise ConfigError("the llava interpreter has no model to ask", WHERE_TO_GET_WEIGHTS)
 
@@ -149,7 +151,7 @@ class Settings:
             raise ConfigError(
                 f"mmproj file {str(path)!r} does not exist",
                 "pass the CLIP projector that belongs to the model (mmproj-model-f16.gguf from "
-                "https://huggingface.co/mys/ggml_llava-v1.5-7b), or drop --mmproj for text only",
+                "https://huggingface.co/mys/ggml_llava-v1.5-7b), or drop interpreter.mmproj for text only",
             )
         return path
 

@@ -1,4 +1,4 @@
-"""``poel purpose --interpreter llava`` with its flags, and ``poel bench interpreter``."""
+"""``poel purpose --interpreter llava`` with ``--set interpreter.KEY=V``, and ``poel bench interpreter``."""
 
 from __future__ import annotations
 
@@ -10,17 +10,18 @@ OBJECT_NAMES = {"red_cube", "green_cube", "blue_cube", "left_box", "right_box"}
 
 
 def test_purpose_in_process(smollm2, threads, capsys):
-    code = main(["purpose", "learn to manipulate blue objects", "--interpreter", "llava", "--model", str(smollm2),
-                 "--option", f"n_threads={threads}", "--json"])
+    code = main(["purpose", "learn to manipulate blue objects", "--interpreter", "llava",
+                 "--set", f"interpreter.model={smollm2}", "--option", f"n_threads={threads}", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == (0 if out["matched"] else 1)
     assert out["interpreter"] == "llava" and out["model"] == smollm2.name
     assert set(out["relevant"]) <= OBJECT_NAMES and json.loads(out["raw"])["rationale"] == out["rationale"]
 
 
-def test_purpose_through_ollama_flags(ollama, capsys):
-    code = main(["purpose", "learn to lift the red cube", "--interpreter", "llava", "--server", ollama.url,
-                 "--api", "ollama", "--model", "llava:7b-v1.5-q4_0"])
+def test_purpose_through_ollama_options(ollama, capsys):
+    code = main(["purpose", "learn to lift the red cube", "--interpreter", "llava", "--set",
+                 f"interpreter.server={ollama.url}", "--set", "interpreter.api=ollama",
+                 "--set", "interpreter.model=llava:7b-v1.5-q4_0"])
     out = capsys.readouterr().out
     assert code == 0
     assert "interpreter: llava (llava:7b-v1.5-q4_0)" in out and "relevant:    red_cube  [matched]" in out
@@ -35,14 +36,49 @@ def test_purpose_environment_variables(ollama, monkeypatch, capsys):
 
 def test_errors_are_one_line_exit_2(tmp_path, capsys):
     missing = tmp_path / "llava-v1.5-7b-Q4_K.gguf"
-    assert main(["purpose", "x", "--interpreter", "llava", "--model", str(missing)]) == 2
+    assert main(["purpose", "x", "--interpreter", "llava", "--set", f"interpreter.model={missing}"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1].startswith("error: model file") and "--mmproj" in err[-1]
-    assert main(["purpose", "x", "--interpreter", "llava", "--server", "http://127.0.0.1:9", "--api", "ollama",
-                 "--option", "timeout=3"]) == 2
+    assert err[-1].startswith("error: model file") and "interpreter.mmproj=PATH" in err[-1]
+    assert main(["purpose", "x", "--interpreter", "llava", "--set", "interpreter.server=http://127.0.0.1:9",
+                 "--set", "interpreter.api=ollama", "--option", "timeout=3"]) == 2
     assert "cannot reach the Ollama server" in capsys.readouterr().err
-    assert main(["purpose", "x", "--model", "m.gguf"]) == 2  # the rule interpreter takes no model
-    assert "does not take these options" in capsys.readouterr().err
+    assert main(["purpose", "x", "--set", "interpreter.model=m.gguf"]) == 2  # the rule interpreter takes no model
+    assert "interpreter 'rule' takes no options" in capsys.readouterr().err
+    assert main(["purpose", "x", "--interpreter", "llava", "--set", "interpreter.timeout=soon"]) == 2
+    assert "interpreter.timeout expects a number, got 'soon'" in capsys.readouterr().err
+    assert main(["purpose", "x", "--interpreter", "llava", "--model", "m.gguf"]) == 2  # the old flag is gone
+    assert "unrecognized arguments: --model" in capsys.readouterr().err
+
+
+def test_declared_options_match_the_settings():
+    """Every field of Settings is a declared option with the same default, so the record cannot drift."""
+    import dataclasses
+
+    from poel_llm_llava.settings import ENV, Settings
+
+    from poel_core.registry import get_registry
+
+    record = get_registry().get("interpreter", "llava")
+    fields = {f.name: f.default for f in dataclasses.fields(Settings)}
+    assert {o.name: o.default for o in record.options} == fields
+    assert {o.name: o.env for o in record.options if o.env} == ENV
+    assert record.option("api").choices == ("ollama", "openai")
+
+
+def test_run_takes_the_model_as_an_option(smollm2, threads, tmp_path, monkeypatch, capsys):
+    """``poel run --interpreter llava --set interpreter.model=PATH``: no environment variable; run.json keeps it."""
+    for var in ("POEL_LLAVA_MODEL", "POEL_LLAVA_MMPROJ", "POEL_LLAVA_SERVER", "POEL_LLAVA_API"):
+        monkeypatch.delenv(var, raising=False)
+    logdir = tmp_path / "run"
+    code = main(["run", "--agent", "random", "--config", "smoke", "--method", "poel", "--steps", "40",
+                 "--purpose", "learn to lift the red cube", "--interpreter", "llava",
+                 "--set", f"interpreter.model={smollm2}", "--set", f"interpreter.n_threads={threads}",
+                 "--set", 'run.eval_goals=["posture_home"]', "--logdir", str(logdir), "--no-progress", "--json"])
+    assert code == 0, capsys.readouterr().err
+    meta = json.loads((logdir / "run.json").read_text())
+    assert meta["options"] == {"interpreter": {"model": str(smollm2), "n_threads": threads}}
+    purpose = json.loads((logdir / "purpose.json").read_text())
+    assert purpose["interpreter"] == "llava" and purpose["interpretation"]["model"] == smollm2.name
 
 
 def test_bench_interpreter(ollama, threads, capsys):

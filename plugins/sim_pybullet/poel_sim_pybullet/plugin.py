@@ -3,8 +3,16 @@
 from __future__ import annotations
 
 from poel_core import SimulatorBackend, hookimpl
+from poel_core.records import Option
 
 CAPABILITIES = {"depth", "segmentation", "set_state"}
+
+#: ``--set sim.<name>=V`` (the values of ``sim.VISUALS`` are repeated here: the record must not import pybullet).
+OPTIONS = (
+    Option("solver_iterations", int, 50, "PyBullet constraint-solver iterations per substep"),
+    Option("visual", str, "lowpoly", "robot meshes: lowpoly (fast rendering) or full (the original meshes)",
+           ("lowpoly", "full")),
+)
 
 
 def _make(**options: object):
@@ -24,5 +32,6 @@ def poel_simulators():
             _make,
             "PyBullet (headless): Kuka iiwa + gripper, 3 cubes, 2 open boxes; tiny renderer",
             CAPABILITIES,
+            OPTIONS,
         )
     ]

@@ -20,12 +20,20 @@ def _speech_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", help="local model path for whisper or vosk")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="option passed to the speech backend (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="speech.KEY=VALUE",
+                   help="a declared option of the speech backend, checked ('poel plugins' lists them; repeatable)")
 
 
 def _backend(args: argparse.Namespace):
+    from poel_core.options import resolve_all, split
+
+    sets, rest = split(getattr(args, "set", []))
+    if rest:
+        raise ConfigError(f"--set {rest[0]!r} is not a speech option", "write it as --set speech.KEY=VALUE")
     options = {"mode": args.mode, **parse_options(args.option)}
     if args.model:
         options["model"] = args.model
+    options |= resolve_all(sets, {"speech": args.speech})["speech"]
     return get_registry().create("speech", args.speech, **options)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from poel_core import SpeechBackend, hookimpl
+from poel_core.records import Option
 
 
 def _sphinx(**options: object):
@@ -23,11 +24,22 @@ def _vosk(**options: object):
     return VoskSpeech(**options)
 
 
+#: ``--set speech.<name>=V`` for sphinx (``decoder``, a dict of pocketsphinx settings, stays a Python-only option).
+SPHINX_OPTIONS = (
+    Option("mode", str, "scene", "scene: a grammar of the scene's purposes; open: the general language model",
+           ("scene", "open")),
+    Option("hmm", str, None, "acoustic model folder (default: pocketsphinx's en-us)"),
+    Option("lm", str, None, "language model file for mode=open (default: pocketsphinx's)"),
+    Option("dictionary", str, None, "pronunciation dictionary (default: pocketsphinx's)"),
+    Option("nbest", int, 50, "how deep the n-best list is searched for a whole sentence of the grammar"),
+)
+
+
 @hookimpl
 def poel_speech():
     return [
         SpeechBackend("sphinx", _sphinx, "CMU PocketSphinx, offline; mode=scene (grammar of the scene) or open",
-                      {"offline", "grammar", "file", "microphone"}),
+                      {"offline", "grammar", "file", "microphone"}, SPHINX_OPTIONS),
         SpeechBackend("whisper", _whisper, "Whisper on a local model (model=PATH or POEL_WHISPER_MODEL)",
                       {"offline", "local-model", "file", "microphone"}),
         SpeechBackend("vosk", _vosk, "Vosk on a local model (model=PATH or POEL_VOSK_MODEL)",
