@@ -9,7 +9,6 @@ from typing import Any
 
 from ..errors import ConfigError, PoelError
 from ..options import setting_key
-from ..options import setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
 from . import agent_file, bench_sim, goals, output, report
