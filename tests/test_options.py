@@ -165,6 +165,11 @@ def test_run_delivers_options_saves_them_and_reuses_them(tmp_path, monkeypatch):
     loop.evaluate_run(logdir)
     sims = [o for k, _, o in built if k == "simulator"]
     assert len(sims) == 1 and sims[0]["solver_iterations"] == 40  # poel eval builds the run's simulator
+    built.clear()
+    assert main(["eval", str(logdir), "--set", "sim.solver_iterations=20", "--json"]) == 0
+    assert [o["solver_iterations"] for k, _, o in built if k == "simulator"] == [20]
+    assert main(["eval", str(logdir), "--set", "detector.min_pixels=3"]) == 2  # eval builds no detector
+    assert main(["eval", str(logdir), "--set", "run.eval_episodes=3"]) == 2  # nor takes config keys
 
 
 def test_run_without_options_writes_the_run_json_it_always_did(tmp_path):

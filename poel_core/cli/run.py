@@ -70,6 +70,8 @@ def _print_eval(result: dict) -> None:
 
 def _eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run directory written by 'poel run'")
+    p.add_argument("--set", action="append", default=[], metavar="sim.KEY=VALUE",
+                   help="change a simulator option of the run (run.json's are used otherwise; repeatable)")
     p.add_argument("--episodes", type=int, default=1, help="episodes per goal (default: 1)")
     p.add_argument("--start", default=None, metavar="OBJECT",
                    help="start every episode near this cube (e.g. blue_cube) instead of home, to measure what "
@@ -98,7 +100,7 @@ def _eval(args: argparse.Namespace) -> int:
         video.prepare_dir(args.video)
         recorder = video.MediaRecorder(size=args.video_size)
     result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device, start=args.start,
-                          recorder=recorder)
+                          recorder=recorder, sets=args.set)
     if recorder is not None:
         manifest = video.save(args.video, recorder.episodes, args.video_format,
                               {k: result[k] for k in ("run", "checkpoint", "step", "sim", "agent", "start")})

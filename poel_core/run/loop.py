@@ -355,16 +355,17 @@ def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
 
 def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
                  progress: Callable[[str], None] | None = None, start: str | None = None,
-                 recorder: Any = None) -> dict[str, Any]:
+                 recorder: Any = None, sets: Sequence[str] = ()) -> dict[str, Any]:
     """Evaluate a run directory's latest checkpoint, or an agent file, on the goal suite (from home or ``start``).
 
     ``recorder``: a :class:`poel_core.run.evaluate.Recorder` that receives frames (for ``poel eval --video``).
+    ``sets``: ``sim.KEY=VALUE`` items that change the run's saved simulator options for this evaluation.
     """
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
     meta, name, step, load = _trained(logdir)
     cfg = meta["config"]
-    env = make_env(meta["sim"], cfg, meta.get("options", {}).get("sim"))  # the run's own simulator options
+    env = make_env(meta["sim"], cfg, _eval_sim_options(meta, sets))
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
         load(agent)
@@ -377,6 +378,17 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
         env.close()
     return {"run": str(Path(logdir)), "checkpoint": name, "step": step, "sim": meta["sim"], "agent": meta["agent"],
             **result}
+
+
+def _eval_sim_options(meta: Mapping[str, Any], sets: Sequence[str]) -> dict[str, Any]:
+    """The run's saved simulator options (run.json), with ``--set sim.KEY=V`` of ``poel eval`` over them."""
+    from ..options import resolve_all, split
+
+    backend_sets, rest = split(sets)
+    if rest:
+        raise ConfigError(f"poel eval takes backend options only, not {rest[0]!r}",
+                          "evaluate with the run's own config; give --set sim.KEY=VALUE to change the simulator")
+    return resolve_all(backend_sets, {"sim": meta["sim"]}, saved=meta.get("options"))["sim"]
 
 
 def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[Any], None]]:
