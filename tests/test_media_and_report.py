@@ -91,6 +91,14 @@ def test_trim_drops_later_events_and_a_torn_record(tmp_path):
     assert sorted({s for s, _ in tb.event_steps(tmp_path)}) == [1, 2, 3]
 
 
+def test_a_writer_started_in_the_same_second_keeps_the_earlier_file(tmp_path):
+    for step in (1, 2):  # as a resume right after a stop: tensorboardX alone would reuse the name and empty it
+        log = tb.TensorBoardLog(tmp_path)
+        log.scalars(step, {"x": float(step)})
+        log.close()
+    assert [e.step for e in _accumulator(tmp_path).Scalars("x")] == [1, 2]
+
+
 # ---------------------------------------------------------------- videos
 def test_eval_video_writes_one_decodable_video_per_goal_episode(videos):
     manifest = json.loads((videos / "videos.json").read_text())

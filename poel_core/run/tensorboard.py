@@ -15,6 +15,7 @@ step, as ``metrics.jsonl`` is trimmed, and every step appears once.
 from __future__ import annotations
 
 import io
+import itertools
 import math
 import os
 import struct
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 _warned = False
+_writers = itertools.count()
 
 
 def available() -> bool:
@@ -57,7 +59,10 @@ class TensorBoardLog:
 
         directory.mkdir(parents=True, exist_ok=True)
         self.directory = directory
-        self.writer = SummaryWriter(logdir=str(directory), flush_secs=30)
+        # tensorboardX names the file by the second and opens it with "wb": a writer started within the same
+        # second as an earlier one (a quick resume) would empty that file, so the name also carries pid and count
+        suffix = f".{os.getpid()}.{next(_writers)}"
+        self.writer = SummaryWriter(logdir=str(directory), flush_secs=30, filename_suffix=suffix)
 
     def scalars(self, step: int, values: Mapping[str, float]) -> None:
         """One scalar per finite number in ``values`` at ``step``."""
