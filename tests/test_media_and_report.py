@@ -217,6 +217,16 @@ def test_report_renders_figures_table_and_video_in_headless_chromium(smoke_run, 
     assert layout["video"]["ready"] >= 2, "the browser did not decode the embedded MP4"
 
 
+def test_report_falls_back_to_the_training_evaluations_media(smoke_run, tmp_path):
+    from poel_core.report.page import build
+
+    bare = tmp_path / "run"
+    shutil.copytree(smoke_run, bare, ignore=shutil.ignore_patterns("videos", "replay", "checkpoints"))
+    page = build(bare)
+    assert "step_0000000060: 5 episodes, 4 videos" in page  # the first episode of one goal per category
+    assert page.count("<video ") == 4 and page.count('class="px final"') == len(GOALS)
+
+
 def test_report_of_the_committed_grid(tmp_path):
     grid = ROOT / "docs" / "results" / "grid-cpu-100k"
     out = tmp_path / "grid.html"
