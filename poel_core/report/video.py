@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -113,7 +113,7 @@ class MediaRecorder:
     """
 
     size: int | None = None
-    chooser: Any = None
+    chooser: Callable[[int, Goal, int], bool] | None = None
     episodes: list[EpisodeMedia] = field(default_factory=list)
 
     def film(self, goal_index: int, goal: Goal, episode: int) -> bool:
@@ -123,7 +123,7 @@ class MediaRecorder:
         self.episodes.append(media)
 
 
-def first_of_each_category(limit: int = 4):
+def first_of_each_category(limit: int = 4) -> Callable[[int, Goal, int], bool]:
     """A chooser that films the first episode of the first goal of each category (at most ``limit``)."""
     seen: dict[str, int] = {}
 
