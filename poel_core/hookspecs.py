@@ -10,11 +10,19 @@ whose names match the specs below, exposed through an entry point in the
 Collection hooks return an iterable of typed backend records; the registry
 collects them from every plugin, so one plugin may offer several backends
 and several plugins may offer backends of one kind.
+
+Run hooks (:data:`RUN_HOOKS`) are called by the training loop: at the start
+of every call of the loop, for every env step, at every episode end and at
+the end. An installed plugin implements them like any hook; a run's own
+callbacks (a method's extra replay fields and metrics, the purpose record)
+are objects with ``@hookimpl`` methods of the same names, registered for
+that run only. An implementation takes only the arguments it needs.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
 
 import pluggy
 
@@ -130,6 +138,76 @@ def poel_commands(register: Callable[..., None]) -> None:
                 return 0
             register("hello", "say hello", configure, run)
     """
+
+
+# --------------------------------------------------------------------------
+# Run hooks: called by the training loop (poel run, every run of poel experiment)
+# --------------------------------------------------------------------------
+
+
+@hookspec
+def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: bool) -> None:
+    """Once per call of the run loop, when the run directory exists and a resumed run's state is restored.
+
+    ``rundir`` is the run directory (``rundir.path``, ``rundir.write_json(name,
+    data)``), ``config`` the run's resolved config, ``step`` the env step the
+    loop continues from (0 for a new run), ``resumed`` whether it continues
+    an earlier run. Example (write a file beside run.json)::
+
+        @hookimpl
+        def poel_run_start(rundir, step):
+            rundir.write_json("started.json", {"step": step})
+    """
+
+
+@hookspec
+def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | None:
+    """Extra replay fields for one env step, or None.
+
+    Called after every reset (``info["t"] == 0``) and every agent step, with
+    the environment's ``info`` (``ee_position`` (3,), ``object_positions``
+    {name: (3,)}, ``labels``, ``state``, ``t``) and the episode's ``plan``
+    (``plan.mode``: ``"explore"``, ``"achieve"`` ...). Every field must have
+    the same shape at every step (the replay stores (T, ...) arrays); the
+    fields of all implementations are merged. Example::
+
+        @hookimpl
+        def poel_step_fields(info):
+            return {"ee_height": np.float32(info["ee_position"][2])}
+    """
+
+
+@hookspec
+def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, float] | None:
+    """Numbers to log at the end of an episode, or None.
+
+    ``summary`` holds the loop's own numbers for the episode (``episode/length``,
+    ``episode/mode_<mode>`` ...), ``step`` the env step reached. The returned
+    numbers are logged with them (metrics.jsonl, TensorBoard) at the next
+    logging step. Example::
+
+        @hookimpl
+        def poel_episode_end(summary):
+            return {"episodes/long": float(summary["episode/length"] >= 50)}
+    """
+
+
+@hookspec
+def poel_run_end(rundir: Any, step: int, result: Mapping[str, Any] | None) -> None:
+    """When the loop returns (its steps reached, or ``run.time_limit``): after the final checkpoint.
+
+    ``result`` is the final evaluation (``categories``, ``goals``) or None
+    when the run has none. Not called when the loop stops with an error.
+    Example::
+
+        @hookimpl
+        def poel_run_end(rundir, result):
+            print("reaching:", (result or {}).get("categories", {}).get("reaching"))
+    """
+
+
+#: The hooks the training loop calls, in the order a run meets them.
+RUN_HOOKS = ("poel_run_start", "poel_step_fields", "poel_episode_end", "poel_run_end")
 
 
 HOOK_KINDS: dict[str, str] = {

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .hookspecs import hookimpl
 from .methods import FocusMetrics, InitialPositions, get_method, resolve
 from .options import BackendOptions, resolve_all, set_only, split
 from .scene import DEFAULT_SCENE
@@ -70,7 +71,8 @@ class _SavePurpose:
     def __init__(self, record: dict[str, Any]) -> None:
         self.record = record
 
-    def on_start(self, rundir: Any) -> None:
+    @hookimpl
+    def poel_run_start(self, rundir: Any) -> None:
         rundir.write_json("purpose.json", self.record)
 
 

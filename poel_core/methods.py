@@ -32,6 +32,7 @@ import numpy as np
 
 from .config import apply_overrides
 from .errors import ConfigError
+from .hookspecs import hookimpl
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,7 @@ def resolve(agent: str, preset: str, method: str | None, overrides: Iterable[str
     return cfg
 
 
-# ---------------------------------------------------------------- run callbacks
+# ---------------------------------------------------------------- run callbacks (run hooks, see hookspecs)
 class InitialPositions:
     """Adds ``initial_positions`` (N, 3), the objects' positions at the episode start, to every replay step."""
 
@@ -131,7 +132,8 @@ class InitialPositions:
         self.names = list(names)
         self.start: np.ndarray | None = None
 
-    def step_fields(self, info: Mapping[str, Any], plan: Any) -> dict[str, np.ndarray]:
+    @hookimpl
+    def poel_step_fields(self, info: Mapping[str, Any]) -> dict[str, np.ndarray]:
         if info["t"] == 0 or self.start is None:
             self.start = np.stack([info["object_positions"][n] for n in self.names]).astype(np.float32)
         return {"initial_positions": self.start.copy()}
@@ -157,7 +159,8 @@ class FocusMetrics:
         self.episode_steps = 0
         self._lifted = np.zeros(len(names), dtype=bool)
 
-    def step_fields(self, info: Mapping[str, Any], plan: Any) -> dict[str, np.ndarray]:
+    @hookimpl
+    def poel_step_fields(self, info: Mapping[str, Any], plan: Any) -> dict[str, np.ndarray]:
         labels = info["labels"]
         lifted = np.array([labels[n]["lifting"] for n in self.names])
         if info["t"] == 0:
@@ -176,7 +179,8 @@ class FocusMetrics:
         self._lifted = lifted
         return {}
 
-    def episode_metrics(self, summary: Mapping[str, Any]) -> dict[str, float]:
+    @hookimpl
+    def poel_episode_end(self) -> dict[str, float]:
         out: dict[str, float] = {}
         if self.episode_steps:
             for i, n in enumerate(self.names):

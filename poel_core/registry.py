@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import os
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
@@ -400,3 +400,77 @@ def create(kind: str, name: str, **options: Any) -> Any:
 
 def iter_backends(kind: str) -> Iterable[Backend]:
     return get_registry().backends(kind)
+
+
+class RunHooks:
+    """The run hooks of one run: every loaded plugin that implements one, then the run's own callbacks.
+
+    A fresh plugin manager per run, so a run's callbacks (objects with
+    ``@hookimpl`` methods named after :data:`hookspecs.RUN_HOOKS`) never
+    leak into another run. Results of a hook are returned in registration
+    order: plugins first, then the callbacks in the order given.
+    """
+
+    def __init__(self, callbacks: Iterable[object] = (), registry: Registry | None = None) -> None:
+        self.pm = pluggy.PluginManager(hookspecs.PROJECT)
+        self.pm.add_hookspecs(hookspecs)
+        reg = registry if registry is not None else get_registry()
+        for name, plugin in reg.pm.list_name_plugin():
+            if any(c.name in hookspecs.RUN_HOOKS for c in reg.pm.get_hookcallers(plugin) or ()):
+                self.pm.register(plugin, name=name)
+        for i, cb in enumerate(callbacks):
+            name = f"run-callback-{i}-{type(cb).__name__}"
+            self.pm.register(cb, name=name)
+            if not self.pm.get_hookcallers(cb):
+                self.pm.unregister(name=name)
+                self.pm.register(_UndeclaredCallback(cb), name=name)
+        self.pm.check_pending()  # a misspelled run-hook name fails here
+
+    def call(self, hook: str, **kwargs: Any) -> list[Any]:
+        """Call ``hook`` with keyword arguments; the non-None results, first registered first."""
+        return list(reversed(getattr(self.pm.hook, hook)(**kwargs)))
+
+    def merged(self, hook: str, **kwargs: Any) -> dict[str, Any]:
+        """The dict results of ``hook`` merged (a later implementation's key wins)."""
+        out: dict[str, Any] = {}
+        for part in self.call(hook, **kwargs):
+            out.update(part)
+        return out
+
+
+_UNDECLARED = {"on_start": "poel_run_start", "step_fields": "poel_step_fields", "episode_metrics": "poel_episode_end"}
+
+
+class _UndeclaredCallback:
+    """Transition only: a run callback with the old undeclared methods, called through the declared hooks.
+
+    Callbacks written before the run hooks were declared (``on_start(rundir)``,
+    ``step_fields(info, plan)``, ``episode_metrics(summary)``) keep working
+    with a ``DeprecationWarning``; new code marks ``poel_*`` methods with
+    ``@hookimpl``. A callback with neither is an error.
+    """
+
+    def __init__(self, cb: object) -> None:
+        found = [m for m in _UNDECLARED if callable(getattr(cb, m, None))]
+        if not found:
+            raise TypeError(f"run callback {type(cb).__name__} implements no run hook: mark its methods with "
+                            f"@hookimpl and name them after one of {', '.join(hookspecs.RUN_HOOKS)}")
+        import warnings
+
+        warnings.warn(f"run callback {type(cb).__name__} uses undeclared methods ({', '.join(found)}); "
+                      f"rename them {', '.join(_UNDECLARED[m] for m in found)} and mark them @hookimpl",
+                      DeprecationWarning, stacklevel=3)
+        self.cb = cb
+
+    @hookspecs.hookimpl
+    def poel_run_start(self, rundir: Any) -> None:
+        if hasattr(self.cb, "on_start"):
+            self.cb.on_start(rundir)
+
+    @hookspecs.hookimpl
+    def poel_step_fields(self, info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | None:
+        return self.cb.step_fields(info, plan) if hasattr(self.cb, "step_fields") else None
+
+    @hookspecs.hookimpl
+    def poel_episode_end(self, summary: Mapping[str, float]) -> Mapping[str, float] | None:
+        return self.cb.episode_metrics(summary) if hasattr(self.cb, "episode_metrics") else None

@@ -91,22 +91,22 @@ OBJ = {"red_cube": (0.68, 0.0, 0.025), "green_cube": (0.5, 0.15, 0.025), "blue_c
 
 def test_initial_positions_follow_the_episode_start():
     cb = InitialPositions(CUBES)
-    first = cb.step_fields(_info(0, (0, 0, 0.5), OBJ), _Plan("explore"))["initial_positions"]
+    first = cb.poel_step_fields(info=_info(0, (0, 0, 0.5), OBJ))["initial_positions"]
     moved = dict(OBJ, blue_cube=(0.6, -0.1, 0.1))
-    later = cb.step_fields(_info(5, (0, 0, 0.5), moved), _Plan("explore"))["initial_positions"]
+    later = cb.poel_step_fields(info=_info(5, (0, 0, 0.5), moved))["initial_positions"]
     assert later.shape == (3, 3) and np.allclose(later, first)
-    again = cb.step_fields(_info(0, (0, 0, 0.5), moved), _Plan("explore"))["initial_positions"]
+    again = cb.poel_step_fields(info=_info(0, (0, 0, 0.5), moved))["initial_positions"]
     assert np.allclose(again[2], (0.6, -0.1, 0.1))
 
 
 def test_focus_metrics_count_explorer_steps_only():
     cb = FocusMetrics(CUBES)
-    cb.step_fields(_info(0, (0.5, -0.15, 0.1), OBJ), _Plan("explore"))
-    cb.step_fields(_info(1, (0.5, -0.15, 0.1), OBJ), _Plan("explore"))  # near blue
-    cb.step_fields(_info(2, (0.0, 0.0, 0.8), OBJ), _Plan("explore"))  # near nothing
-    cb.step_fields(_info(3, (0.5, -0.15, 0.05), OBJ, lifted=("blue_cube",)), _Plan("explore"))  # lift starts
-    cb.step_fields(_info(4, (0.5, -0.15, 0.05), OBJ, lifted=("blue_cube",)), _Plan("achieve"))  # not counted
-    out = cb.episode_metrics({})
+    cb.poel_step_fields(_info(0, (0.5, -0.15, 0.1), OBJ), _Plan("explore"))
+    cb.poel_step_fields(_info(1, (0.5, -0.15, 0.1), OBJ), _Plan("explore"))  # near blue
+    cb.poel_step_fields(_info(2, (0.0, 0.0, 0.8), OBJ), _Plan("explore"))  # near nothing
+    cb.poel_step_fields(_info(3, (0.5, -0.15, 0.05), OBJ, lifted=("blue_cube",)), _Plan("explore"))  # lift starts
+    cb.poel_step_fields(_info(4, (0.5, -0.15, 0.05), OBJ, lifted=("blue_cube",)), _Plan("achieve"))  # not counted
+    out = cb.poel_episode_end()
     assert out["focus/blue_cube/near"] == pytest.approx(2 / 3)
     assert out["focus/red_cube/near"] == 0.0
     assert out["focus/blue_cube/touch"] == pytest.approx(1 / 3)

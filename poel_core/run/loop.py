@@ -23,6 +23,7 @@ import numpy as np
 
 from ..agent import EnvSpec, EpisodePlan
 from ..errors import ConfigError, PoelError
+from ..registry import RunHooks
 from ..reward import RewardContext
 from . import agentfile, checkpoint, metrics
 from .config import resolve_config
@@ -41,10 +42,11 @@ class RunOptions:
 
     ``relevant``: purpose-relevant object names (in the reward context and for
     ``env.init=near_relevant``); ``detected``: detected object names (for
-    ``env.init=near_detected``); ``callbacks``: objects with optional
-    ``step_fields(info, plan) -> {field: array}`` (extra replay fields) and
-    ``episode_metrics(summary) -> {name: number}`` (extra logged numbers) and
-    ``on_start(rundir)`` (called once the run directory exists).
+    ``env.init=near_detected``); ``callbacks``: this run's own run-hook
+    implementations, objects with ``@hookimpl`` methods named after
+    :data:`poel_core.hookspecs.RUN_HOOKS` (``poel_run_start``,
+    ``poel_step_fields``, ``poel_episode_end``, ``poel_run_end``), called
+    after those of the installed plugins.
     """
 
     sim: str
@@ -173,6 +175,7 @@ def run(opts: RunOptions) -> dict[str, Any]:
 
 
 def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, Any]:
+    hooks = RunHooks(opts.callbacks)  # installed plugins' run hooks + this run's callbacks; a bad one fails now
     meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
     if any(opts.options.values()):  # a run without backend options keeps the run.json it always had
         meta["options"] = {k: dict(v) for k, v in opts.options.items() if v}
@@ -214,6 +217,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         else:
             replay.prune(())
             metrics.truncate_after(rd.metrics, -1, rd.tb)
+    hooks.call("poel_run_start", rundir=rd, config=cfg, step=counters["step"], resumed=resumed)
     context = RewardContext(relevant=tuple(opts.relevant), object_names=names, extra=dict(opts.extra))
     log = metrics.MetricsLog(rd.metrics, rd.tb)
     progress = _Progress(opts.steps, counters["step"], opts.progress)
@@ -268,9 +272,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             heights = env.initial_heights
             zero = np.zeros(spec.action_dim, dtype=np.float32)
             rec = _record(obs, zero, info, True, plan.mode == "explore", names, heights)
-            for cb in opts.callbacks:
-                if hasattr(cb, "step_fields"):
-                    rec.update(cb.step_fields(info, plan))
+            rec.update(hooks.merged("poel_step_fields", info=info, plan=plan))
             replay.add(rec)
             state = None
             for _ in range(spec.episode_length):
@@ -285,9 +287,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
                     if truncated:
                         break
                 rec = _record(obs, action, info, False, plan.mode == "explore", names, heights)
-                for cb in opts.callbacks:
-                    if hasattr(cb, "step_fields"):
-                        rec.update(cb.step_fields(info, plan))
+                rec.update(hooks.merged("poel_step_fields", info=info, plan=plan))
                 replay.add(rec)
                 step = counters["step"]
                 if step >= run_cfg["prefill"] and replay.num_episodes > 0:
@@ -311,9 +311,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             counters["episode"] += 1
             step = counters["step"]
             summary = {"episode/mode_" + plan.mode: 1.0, "episode/length": float(step - step0)}
-            for cb in opts.callbacks:
-                if hasattr(cb, "episode_metrics"):
-                    summary.update(cb.episode_metrics(summary))
+            summary.update(hooks.merged("poel_episode_end", summary=dict(summary), step=step))
             wall = wall0 + time.time() - t_start
             final = stop = step >= opts.steps or (limit > 0 and wall >= limit)
             if step - last_log >= run_cfg["log_every"] or final:
@@ -341,6 +339,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             rd.mark_complete(counters["step"], last_ckpt, "steps" if counters["step"] >= opts.steps else "time_limit")
         if last_eval is None:
             last_eval = _latest_eval(rd)
+        hooks.call("poel_run_end", rundir=rd, step=counters["step"], result=last_eval)
         return last_eval or {}
     finally:
         progress.close()
