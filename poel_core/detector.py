@@ -1,4 +1,17 @@
-"""What an object detector offers."""
+"""What an object detector offers.
+
+The factory is called as ``factory(**options)`` with the options declared in
+its record (``--set detector.<name>=VALUE``). The conventions a detection
+meets, so that the interpreter and the purpose rewards can use it:
+
+* ``label`` is the scene object's name (``scene.objects[i].name``, e.g.
+  ``blue_cube``) when the detector knows it, else ``<colour>_<kind>``;
+* ``box`` is (x0, y0, x1, y1) in pixels of the frame it was given (x right,
+  y down); ``score`` in [0, 1];
+* ``position`` is the object's centre in world coordinates (metres, z up,
+  the simulator's frame), lifted with ``frame.depth`` and ``frame.camera``,
+  or None when it could not be lifted (announce ``"3d"`` when it always is).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +26,8 @@ class Detector(Protocol):
 
     ``frame.depth`` and ``frame.camera`` let a detector lift a box to a world
     position; ``simulator`` is passed for detectors that read ground truth
-    (the ``oracle`` detector) and is ignored by learned ones.
+    (the ``oracle`` detector; ``simulator.scene`` is the scene it sees) and is
+    ignored by learned ones. An empty list means nothing was found.
     """
 
     name: str

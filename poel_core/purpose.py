@@ -66,7 +66,8 @@ def run_pipeline(
     if not detections:
         raise PoelError(f"the {detector!r} detector found no objects in the scene",
                         "check the simulator's camera, or try --detector oracle")
-    objects = [d.as_scene_object() for d in detections]
+    scene = getattr(simulator, "scene", None)
+    objects = [d.as_scene_object(scene.objects if scene is not None else ()) for d in detections]
     result = reg.check_interpretation(interpreter, reg.create("interpreter", interpreter, **(interpreter_options or {}))
                                       .interpret(text, objects, image=frame.rgb))
     if not result.matched or not result.relevant:

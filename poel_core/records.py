@@ -245,16 +245,15 @@ class Detection(Record):
     colour: str = ""
     kind: str = ""
 
-    def as_scene_object(self) -> SceneObject:
+    def as_scene_object(self, scene_objects: Sequence[SceneObject] = ()) -> SceneObject:
         """The detection as the interpreter's input record.
 
         Colour, kind and size come from the detection when the detector set
-        them, else from the scene object of that name, else from the label
-        itself ("yellow_ball" -> yellow, ball).
+        them, else from the object of that name in ``scene_objects`` (the
+        simulator's ``scene.objects``, passed by the caller: a record holds no
+        scene), else from the label itself ("yellow_ball" -> yellow, ball).
         """
-        from .scene import DEFAULT_SCENE  # late: scene imports this module
-
-        known = {o.name: o for o in DEFAULT_SCENE.objects}.get(self.label)
+        known = {o.name: o for o in scene_objects}.get(self.label)
         head, _, tail = self.label.partition("_")
         colour = self.colour or (known.colour if known else (head if tail else ""))
         kind = self.kind or (known.kind if known else (tail or head))

@@ -21,6 +21,12 @@ device=..., **options)`` and uses it in two places:
 
 Terms that read only ground truth may also be called on numpy batches; the
 result then is a numpy array of the batch's leading shape.
+
+A term's own options (``**options`` above) come from the agent's config,
+``agent.explorer.reward_options.<term>``; those the record declares
+(``RewardBackend(..., options=(Option("soft", bool, False, "..."),))``) are
+written there with their defaults by the method, so ``poel plugins`` lists
+them and ``--set agent.explorer.reward_options.<term>.<name>=VALUE`` changes them.
 """
 
 from __future__ import annotations

@@ -1,9 +1,52 @@
-"""What a simulator backend must offer (a structural protocol).
+"""What a simulator backend must offer (a structural protocol), and the conventions it must meet.
 
-A simulator builds :data:`poel_core.scene.DEFAULT_SCENE` and exposes ground
-truth as :class:`SimState`. The Gymnasium environment, goal rendering, the
-scripted controller and the cross-backend tests use only this interface, so
-a new physics engine needs nothing else to join.
+The Gymnasium environment, goal rendering, the scripted controller and the
+cross-backend tests use only this interface, so a new physics engine needs
+nothing else to join. Goals, success tests and purpose labels are computed
+by the core from :class:`SimState`, so they mean the same thing on every
+backend only if every backend meets these conventions (the conformance kit,
+:mod:`poel_core.testing`, checks them; the cross-backend tests compare a
+backend with PyBullet):
+
+Scene
+    The factory is called as ``factory(scene=SCENE, **options)`` and builds
+    exactly that :class:`~poel_core.scene.Scene` (by default
+    ``DEFAULT_SCENE``), exposed as ``self.scene``; the scene is passed, never
+    looked up. Every object of ``scene.objects`` exists under its ``name``.
+Units and frames
+    Metres, radians, seconds. World frame: z up, the table top at z = 0,
+    the robot base at the origin facing +x. ``step(n)`` advances ``n``
+    physics substeps of ``1 / scene.physics_hz`` s; one agent step is
+    ``scene.substeps`` of them.
+Quaternions
+    ``(x, y, z, w)``, scalar last (PyBullet's order; MuJoCo stores
+    ``(w, x, y, z)``: convert). After ``reset`` a cube's quaternion is its
+    yaw ``CubeSpec.yaw`` about z, ``(0, 0, sin(yaw/2), cos(yaw/2))``.
+Robot
+    The Kuka LBR iiwa 7 joint chain of :mod:`poel_core.kinematics`
+    (``JOINT_ORIGINS``, from ``kuka_iiwa/model.urdf``): joint ``i`` turns
+    about the local z axis of its origin frame, angles ``(7,)`` in rad within
+    ``scene.robot.joint_limits``, zero where the URDF has zero, so that
+    ``kinematics.forward(state.joints)[0]`` is ``state.ee_position`` (within
+    about 1 cm; the cross-backend check). ``ee_position`` is the point between
+    the fingertips: ``EE_OFFSET`` along the tool axis (local z of the joint-7
+    frame) and ``EE_LATERAL`` along its local y. ``reset`` puts the joints
+    at ``scene.robot.home``. The gripper is one closure in [0, 1], 0 open.
+Rendering
+    The fixed camera of ``scene.camera`` (eye, target, up, vertical field of
+    view; default size ``width`` x ``height``). ``Frame.rgb`` (H, W, 3)
+    uint8; ``Frame.depth`` (H, W) float32 metres along the camera's z axis
+    (not a normalised depth buffer); ``Frame.segmentation`` (H, W) int32 with
+    id ``i`` for ``scene.objects[i]`` (cubes, then boxes) and -1 for
+    background, table and robot, and ``Frame.seg_ids == dict(enumerate(
+    o.name for o in scene.objects))``. ``Frame.camera`` is a
+    :class:`~poel_core.records.CameraParams` in the OpenCV convention (x
+    right, y down, z forward) whose projection of an object's centre falls on
+    its segmentation mask.
+
+Capabilities (strings in the backend record) announce the optional parts:
+``"depth"``, ``"segmentation"``, ``"set_state"``; options a user may set go in
+the record's ``options`` (``--set sim.<name>=VALUE``).
 """
 
 from __future__ import annotations
@@ -29,11 +72,11 @@ class Simulator(Protocol):
     scene: Scene
 
     def reset(self, seed: int | None = None) -> SimState:
-        """Put the robot at home and every object at its scene position."""
+        """Put the robot at ``scene.robot.home`` (gripper open) and every object at its scene pose, at rest."""
         ...
 
     def get_state(self) -> SimState:
-        """Ground truth: joint angles, gripper opening, object poses, end effector."""
+        """Ground truth: joints (7,) rad, gripper closure, ``ee_position`` (3,) m, object poses (m, x-y-z-w)."""
         ...
 
     def set_state(self, state: SimState) -> None:
@@ -45,7 +88,11 @@ class Simulator(Protocol):
         ...
 
     def control(self, joint_targets: np.ndarray, gripper: float) -> None:
-        """Set position targets for the 7 joints (rad) and the gripper closure in [0, 1]."""
+        """Set position targets for the 7 joints (rad, the chain above) and the gripper closure in [0, 1].
+
+        Targets are held until the next call; the arm reaches a 0.3 rad step
+        within 1 s of simulated time (the kit's check).
+        """
         ...
 
     def step(self, n: int = 1) -> None:
@@ -55,7 +102,7 @@ class Simulator(Protocol):
     def render(
         self, width: int | None = None, height: int | None = None, depth: bool = False, segmentation: bool = False
     ) -> Frame:
-        """Render the fixed scene camera."""
+        """Render the fixed scene camera (default size: ``scene.camera``); see Rendering above."""
         ...
 
     def camera(self, width: int | None = None, height: int | None = None) -> CameraParams:

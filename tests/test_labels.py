@@ -37,9 +37,26 @@ def test_batch_shapes_broadcast_over_time():
 
 
 def test_detection_to_scene_object():
-    blue = Detection("blue_cube", (0, 0, 4, 4), 0.9).as_scene_object()
+    from poel_core.scene import DEFAULT_SCENE
+
+    scene = DEFAULT_SCENE.objects  # the caller passes the scene: a record consults none
+    blue = Detection("blue_cube", (0, 0, 4, 4), 0.9).as_scene_object(scene)
     assert (blue.colour, blue.kind) == ("blue", "cube") and blue.size[0] == pytest.approx(0.05)
-    ball = Detection("yellow_ball", (0, 0, 4, 4), 0.9).as_scene_object()
+    ball = Detection("yellow_ball", (0, 0, 4, 4), 0.9).as_scene_object(scene)
     assert (ball.colour, ball.kind) == ("yellow", "ball")
-    box = Detection("left_box", (0, 0, 4, 4), 0.9).as_scene_object()
-    assert box.kind == "box"
+    box = Detection("left_box", (0, 0, 4, 4), 0.9).as_scene_object(scene)
+    assert (box.kind, box.colour) == ("box", "brown")
+    bare = Detection("left_box", (0, 0, 4, 4), 0.9).as_scene_object()  # no scene: from the label alone
+    assert (bare.kind, bare.colour, bare.size) == ("box", "left", (0.0, 0.0, 0.0))
+
+
+def test_records_do_not_import_the_scene():
+    """records.py is below scene.py: scene imports records, never the other way (no import cycle)."""
+    import ast
+    import inspect
+
+    import poel_core.records as records
+
+    tree = ast.parse(inspect.getsource(records))
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert not {m for m in imported if m.endswith("scene")}
