@@ -94,6 +94,16 @@ def _record(obs: Mapping[str, np.ndarray], action: np.ndarray, info: Mapping[str
     return rec
 
 
+def _count_start(counters: dict[str, Any], start: str) -> None:
+    """Episodes started so far near each object (or at ``home``): logged as ``starts/<name>``, checkpointed.
+
+    Near-object starts draw one object of the pool per episode; these counts
+    are the record of which, and they show a purpose change switch the pool.
+    """
+    starts = counters.setdefault("starts", {})
+    starts[start] = int(starts.get(start, 0)) + 1
+
+
 def _reset_options(cfg: Mapping[str, Any], opts: RunOptions, rng: np.random.Generator) -> dict[str, Any]:
     init = cfg["env"]["init"]
     if init == "home":
@@ -219,6 +229,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             metrics.truncate_after(rd.metrics, -1, rd.tb)
     hooks.call("poel_run_start", rundir=rd, config=cfg, step=counters["step"], resumed=resumed)
     context = RewardContext(relevant=tuple(opts.relevant), object_names=names, extra=dict(opts.extra))
+    # the object columns the purpose reward terms select, logged so a purpose change shows in metrics.jsonl
+    columns = {f"purpose/column/{n}": float(n in context.relevant) for n in names} if context.relevant else {}
     log = metrics.MetricsLog(rd.metrics, rd.tb)
     progress = _Progress(opts.steps, counters["step"], opts.progress)
     if resumed and last_ckpt:
@@ -268,7 +280,9 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             prefill = step0 < run_cfg["prefill"]
             plan = EpisodePlan("explore") if prefill else agent.plan_episode(counters["episode"], replay, rng)
             ep_seed = int(opts.seed) * 1_000_003 + int(counters["episode"])
-            obs, info = env.reset(seed=ep_seed, options=_reset_options(cfg, opts, rng))
+            reset = _reset_options(cfg, opts, rng)
+            obs, info = env.reset(seed=ep_seed, options=dict(reset))
+            _count_start(counters, reset.get("object", "home"))
             heights = env.initial_heights
             zero = np.zeros(spec.action_dim, dtype=np.float32)
             rec = _record(obs, zero, info, True, plan.mode == "explore", names, heights)
@@ -310,7 +324,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
             replay.end_episode()
             counters["episode"] += 1
             step = counters["step"]
-            summary = {"episode/mode_" + plan.mode: 1.0, "episode/length": float(step - step0)}
+            summary = {"episode/mode_" + plan.mode: 1.0, "episode/length": float(step - step0),
+                       **{f"starts/{k}": float(v) for k, v in counters["starts"].items()}, **columns}
             summary.update(hooks.merged("poel_episode_end", summary=dict(summary), step=step))
             wall = wall0 + time.time() - t_start
             final = stop = step >= opts.steps or (limit > 0 and wall >= limit)

@@ -21,6 +21,14 @@ PURPOSES = (
     "push the blocks into the containers",
     "learn to juggle flaming torches",
 )
+#: Purposes about several objects, or about all but some, with the set of objects each is about.
+MULTI_OBJECT_PURPOSES: dict[str, tuple[str, ...]] = {
+    "learn to stack the green cube on the blue one": ("green_cube", "blue_cube"),
+    "use the red and blue cubes": ("red_cube", "blue_cube"),
+    "anything but the red cube": ("green_cube", "blue_cube", "left_box", "right_box"),
+    "put the red cube into the left box": ("red_cube", "left_box"),
+    "play with all the cubes except the green one": ("red_cube", "blue_cube"),
+}
 UNFAMILIAR_SCENE = (
     SceneObject("yellow_ball", "yellow", "ball", (0.06, 0.06, 0.06)),
     SceneObject("purple_cup", "purple", "cup", (0.07, 0.07, 0.09)),
@@ -39,11 +47,20 @@ def interpreter_answers(interpreter: Any, purpose: str, objects=DEFAULT_SCENE.ob
 
 def check_interpreter(interpreter: Any, capabilities: Collection[str] = ()) -> None:
     """Every purpose gets a well-formed answer; with ``exact``, the answers are right."""
-    for purpose in PURPOSES:
+    for purpose in (*PURPOSES, *MULTI_OBJECT_PURPOSES):
         interpreter_answers(interpreter, purpose)
     interpreter_answers(interpreter, "learn to play with the yellow ball", UNFAMILIAR_SCENE)
     if "exact" in capabilities:
         check_interpreter_exact(interpreter)
+        for purpose in MULTI_OBJECT_PURPOSES:
+            check_multi_object_exact(interpreter, purpose)
+
+
+def check_multi_object_exact(interpreter: Any, purpose: str) -> None:
+    """A purpose over several objects (or all but some) selects exactly that set, each object once."""
+    want = MULTI_OBJECT_PURPOSES[purpose]
+    got = interpreter_answers(interpreter, purpose)
+    assert got.matched and set(got.relevant) == set(want), f"{purpose!r}: expected {want}, got {got.relevant}"
 
 
 def check_interpreter_exact(interpreter: Any) -> None:

@@ -18,6 +18,10 @@ class InterpreterConformance:
     def test_answer_is_well_formed(self, interpreter, purpose):
         checks.interpreter_answers(interpreter, purpose)
 
+    @pytest.mark.parametrize("purpose", list(checks.MULTI_OBJECT_PURPOSES))
+    def test_multi_object_answer_is_well_formed(self, interpreter, purpose):
+        checks.interpreter_answers(interpreter, purpose)
+
     def test_unfamiliar_objects(self, interpreter):
         checks.interpreter_answers(interpreter, "learn to play with the yellow ball", checks.UNFAMILIAR_SCENE)
 
@@ -25,6 +29,8 @@ class InterpreterConformance:
         if "exact" not in self.capabilities:
             pytest.skip("backend does not claim the 'exact' capability")
         checks.check_interpreter_exact(interpreter)
+        for purpose in checks.MULTI_OBJECT_PURPOSES:  # several objects, or all but some, as exact sets
+            checks.check_multi_object_exact(interpreter, purpose)
 
 
 class SimulatorConformance:

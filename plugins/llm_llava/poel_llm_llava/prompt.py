@@ -22,6 +22,8 @@ SYSTEM = (
     "The user states a purpose; you say which of the detected objects the purpose is about. "
     "Answer with a JSON object only: a one-sentence \"rationale\" and the list \"relevant\" of the "
     "names of the objects that serve the purpose, exactly as written in the object list. "
+    "A purpose may be about several objects (\"stack the green cube on the blue one\": both are relevant) "
+    "or about all but some (\"anything but the red cube\": every object except the red cube). "
     "If the purpose is about none of the objects, give an empty list and say why."
 )
 

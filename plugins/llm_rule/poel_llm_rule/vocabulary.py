@@ -29,7 +29,7 @@ ALL_WORDS = {"all", "everything", "every", "anything", "any", "each"}
 #: Words that start an exclusion clause ("everything except the red one").
 EXCLUSION_MARKERS = (
     "except for", "except", "apart from", "other than", "but not", "excluding", "besides",
-    "save for", "without", "not", "but", "never", "avoid", "ignore", "ignoring",
+    "save for", "without", "not", "no", "but", "never", "avoid", "ignore", "ignoring",
 )
 
 #: Words that end an exclusion and start a new inclusion ("not red, only blue").

@@ -39,9 +39,14 @@ def ask(text: str, objects=DEFAULT_SCENE.objects):
         ("play with all the cubes, but not the green cube", {"red_cube", "blue_cube"}),
         ("all cubes other than the blue one", {"red_cube", "green_cube"}),
         ("everything apart from the boxes", {"red_cube", "green_cube", "blue_cube"}),
+        ("all cubes, no boxes, and not the red one", {"green_cube", "blue_cube"}),
+        ("anything but the red cube", set(ALL) - {"red_cube"}),
         # several objects in one sentence
         ("pick up the blue cube and the red cube", {"blue_cube", "red_cube"}),
         ("learn to stack the red and green blocks", {"red_cube", "green_cube"}),
+        ("learn to stack the green cube on the blue one", {"green_cube", "blue_cube"}),
+        ("use the red and blue cubes", {"red_cube", "blue_cube"}),
+        ("put the red cube into the left box", {"red_cube", "left_box"}),
         # capitalisation and punctuation
         ("LEARN TO MANIPULATE BLUE OBJECTS!!!", {"blue_cube"}),
         ("Blue-cube, please.", {"blue_cube"}),
