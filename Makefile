@@ -26,12 +26,12 @@ install-demo: $(DEMO_STAMP)
 
 $(DEMO_STAMP): pyproject.toml $(addsuffix /pyproject.toml,$(DEMO_PLUGINS)) Makefile
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	@echo "demo install [1/3]: pip"
-	@$(BIN)/python -m pip install -q --upgrade pip $(PIP_FILTER)
-	@echo "demo install [2/3]: torch 2.14.1 (the largest part: about 5.5 GB in $(VENV))"
-	@$(BIN)/pip install -q "torch==2.14.1" $(PIP_FILTER)
-	@echo "demo install [3/3]: the core and the demo's plugins, editable: $(notdir $(DEMO_PLUGINS))"
-	@$(BIN)/pip install -q -e ".[media]" $(addprefix -e ,$(DEMO_PLUGINS)) $(PIP_FILTER)
+	@# the venv's own pip is enough; setuptools>=77 (SPDX licences) builds the editables in the venv
+	@# itself, not in one fresh build environment per package
+	@echo "demo install [1/2]: torch 2.14.1 (the largest part: about 5.5 GB in $(VENV)) and setuptools"
+	@$(BIN)/pip install -q "torch==2.14.1" "setuptools>=77" $(PIP_FILTER)
+	@echo "demo install [2/2]: the core and the demo's plugins, editable: $(notdir $(DEMO_PLUGINS))"
+	@$(BIN)/pip install -q --no-build-isolation -e ".[media]" $(addprefix -e ,$(DEMO_PLUGINS)) $(PIP_FILTER)
 	@touch $@
 
 install: $(STAMP)
