@@ -38,3 +38,8 @@ def poel_commands(register):
     from . import curve
 
     register("bench curve", "learning curve of a run against a baseline run: PNG + JSON", curve.configure, curve.run)
+
+    from . import probe
+
+    register("probe", "a trained agent inside its world model: purpose heads vs true labels, imagined approach "
+             "to the relevant objects, disagreement near and away from them", probe.configure, probe.run)

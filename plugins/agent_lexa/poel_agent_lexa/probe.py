@@ -1,0 +1,208 @@
+"""``poel probe RUN``: what a trained LEXA/POEL agent does inside its world model, measured.
+
+``poel diagnose`` reads what happened in the environment (replay labels,
+focus). This command loads the run's latest checkpoint and asks the agent
+itself, on windows sampled from the run's own replay:
+
+* **heads**: each learned object head (``purpose_proximity``,
+  ``purpose_lifting``) against the true labels of the same steps, per object:
+  positive rate, accuracy, the always-"no" baseline, ROC AUC, and precision
+  and recall at the 0.5 threshold the binary reward uses. Accuracy alone
+  misleads here: with positives weighted up in the loss a head that ranks
+  states almost perfectly can still score below the always-"no" baseline.
+* **imagination**: the explorer's own rollouts (``horizon`` steps from the
+  windows' posterior states, as in training), decoded back to state: the
+  fraction of imagined states near each relevant object at several horizon
+  steps, how often the proximity head fires there, and, for starts within
+  30 cm, the median distance at the first and last step. It tells whether
+  the explorer heads for the purpose object in its own imagination.
+* **disagreement**: the ensemble reward over those imagined states, near the
+  relevant objects and away from them, and its spread. The reward terms are
+  summed with equal weights, so a spread of disagreement wider than the
+  binary rewards' 1 can outweigh them.
+
+Only ``state``-mode runs are probed (the decoder must give back positions).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Horizon steps reported for the imagined rollouts.
+STEPS = (0, 5, 10, 15)
+#: Starts "close" to an object for the approach statistic (metres).
+CLOSE = 0.30
+#: proprio = 4 free joints, gripper, end-effector position (3); then per cube position (3) + quaternion (4).
+EE, CUBE_BASE, CUBE_WIDTH = slice(5, 8), 8, 7
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run", help="a run directory with its checkpoints and replay (state observations)")
+    p.add_argument("--windows", type=int, default=256, help="replay windows sampled (default: 256)")
+    p.add_argument("--recent", type=int, default=600, help="latest stored episodes to sample from (default: 600)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+
+
+def _auc(y: np.ndarray, p: np.ndarray) -> float:
+    """ROC AUC by ranks (ties broken by order; fine for continuous head outputs)."""
+    pos = int(y.sum())
+    neg = len(y) - pos
+    if pos == 0 or neg == 0:
+        return float("nan")
+    ranks = np.empty(len(p))
+    ranks[np.argsort(p, kind="stable")] = np.arange(1, len(p) + 1)
+    return float((ranks[y].sum() - pos * (pos + 1) / 2) / (pos * neg))
+
+
+def head_quality(y: np.ndarray, p: np.ndarray) -> dict[str, float]:
+    """Labels y (M,) bool against head probabilities p (M,)."""
+    fire = p > 0.5
+    tp, fp, fn = int((fire & y).sum()), int((fire & ~y).sum()), int((~fire & y).sum())
+    pos = float(y.mean())
+    return {"positive_rate": pos, "accuracy": float((fire == y).mean()), "always_no_accuracy": 1.0 - pos,
+            "auc": _auc(y, p), "precision": tp / (tp + fp) if tp + fp else float("nan"),
+            "recall": tp / (tp + fn) if tp + fn else float("nan"), "fires": float(fire.mean())}
+
+
+def _episodes(run: Path, recent: int) -> list[dict[str, np.ndarray]]:
+    from poel_core.errors import PoelError
+
+    chunks = sorted(p for p in (run / "replay").glob("ep_*") if p.is_dir())[-recent:]
+    if not chunks:
+        raise PoelError(f"{run} has no replay on disk", "probe a live run directory written by 'poel run'")
+    return [{f.stem: np.load(f, allow_pickle=False) for f in c.glob("*.npy")} for c in chunks]
+
+
+def _windows(eps: list[dict[str, np.ndarray]], n: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """n windows (n, T, ...) of every field, uniformly over stored episodes and offsets."""
+    eps = [e for e in eps if len(e["is_first"]) >= length]
+    picks = [(eps[i], int(rng.integers(0, len(eps[i]["is_first"]) - length + 1))) for i in rng.integers(0, len(eps), n)]
+    return {k: np.stack([e[k][o:o + length] for e, o in picks]) for k in eps[0]}
+
+
+def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int = 0) -> dict[str, Any]:
+    import torch
+
+    from poel_core import labels
+    from poel_core.agent import EnvSpec
+    from poel_core.errors import ConfigError, PoelError
+    from poel_core.reward import RewardContext
+    from poel_core.run import checkpoint
+    from poel_core.run.loop import make_agent, make_env
+    from poel_core.run.rundir import RunDir
+
+    from .rssm import RSSM
+
+    run = Path(run_dir)
+    meta = RunDir(run).read()
+    cfg = meta["config"]
+    if cfg["env"]["obs_mode"] != "state":
+        raise ConfigError(f"{run} observes {cfg['env']['obs_mode']}", "probe a run with env.obs_mode=state")
+    found = checkpoint.load_latest(run / "checkpoints")
+    if found is None:
+        raise PoelError(f"{run} has no checkpoint", "let the run reach run.checkpoint_every steps")
+    path, step, state = found
+    env = make_env(meta["sim"], cfg)
+    try:
+        spec = EnvSpec.from_env(env)
+    finally:
+        env.close()
+    agent = make_agent(meta["agent"], spec, cfg, "cpu", int(meta["seed"]))
+    agent.load_state_dict(state["agent"])
+    names = list(spec.object_names)
+    method = cfg.get("method", {})
+    relevant = [n for n in method.get("relevant", []) if n in names] or names
+    ctx = RewardContext(object_names=tuple(names), relevant=tuple(relevant))
+    rng = np.random.default_rng(seed)
+    eps = _episodes(run, recent)
+    length = int(cfg["replay"]["length"])
+    scale = agent.wm.state_scale
+
+    labels_seen: dict[str, list[np.ndarray]] = {}
+    probs: dict[str, list[np.ndarray]] = {}
+    dist_l, dis_l, fire_l = [], [], []
+    for _ in range(max(windows // 32, 1)):
+        data = _windows(eps, 32, length, rng)
+        batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
+                 for k in ("action", "is_first", "proprio", "objects")}
+        with torch.no_grad():
+            _, post, _, _ = agent.wm.loss(batch)
+            feat = RSSM.feat(post)  # (B, T, F)
+            truth = {"purpose_proximity": labels.proximity(data["ee_position"], data["object_positions"]),
+                     "purpose_lifting": labels.lifting(data["object_positions"], data["initial_heights"])}
+            for name, head in agent.terms.items():
+                if name in truth:
+                    probs.setdefault(name, []).append(torch.sigmoid(head.forward(feat)).reshape(-1, len(names)).numpy())
+                    labels_seen.setdefault(name, []).append(truth[name].reshape(-1, len(names)))
+            start = {k: v.reshape(-1, v.shape[-1]) for k, v in post.items()}
+            traj = agent.explorer.imagine(agent.wm.rssm, start, None)
+            dec = (agent.wm.decoder(traj["feat"]) / scale).numpy()  # (H + 1, N, 29)
+            ee = dec[..., EE]
+            cubes = np.stack([dec[..., CUBE_BASE + CUBE_WIDTH * i: CUBE_BASE + CUBE_WIDTH * i + 3]
+                              for i in range(len(names))], -2)  # (H + 1, N, K, 3)
+            dist_l.append(np.linalg.norm(cubes - ee[..., None, :], axis=-1))  # (H + 1, N, K)
+            if "disagreement" in agent.terms:
+                imagined = {"features": traj["feat"][1:], "action": traj["action"]}
+                dis_l.append(agent.terms["disagreement"](imagined, ctx).numpy())  # (H, N)
+            if "purpose_proximity" in agent.terms:
+                fire_l.append(torch.sigmoid(agent.terms["purpose_proximity"].forward(traj["feat"])).numpy() > 0.5)
+
+    out: dict[str, Any] = {"run": str(run), "checkpoint": path.name, "step": step, "method": method.get("name", ""),
+                           "relevant": relevant, "windows": windows, "heads": {}, "imagination": {}}
+    for name in probs:
+        y, p = np.concatenate(labels_seen[name]), np.concatenate(probs[name])
+        out["heads"][name] = {n: head_quality(y[:, j], p[:, j]) for j, n in enumerate(names)}
+    dist = np.concatenate(dist_l, 1)  # (H + 1, N, K)
+    fire = np.concatenate(fire_l, 1) if fire_l else None
+    horizon = dist.shape[0] - 1
+    for n in relevant:
+        j = names.index(n)
+        d = dist[..., j]
+        close = d[0] < CLOSE
+        row: dict[str, Any] = {f"near_t{t}": float((d[t] <= 0.15).mean()) for t in STEPS if t <= horizon}
+        if fire is not None:
+            row |= {f"head_fires_t{t}": float(fire[t, :, j].mean()) for t in STEPS if t <= horizon}
+            row["fires_where_decoded_far"] = float((fire[..., j] & (d > 0.15)).sum() / max(fire[..., j].sum(), 1))
+        row["close_starts"] = int(close.sum())
+        row["close_starts_median_m"] = [float(np.median(d[0][close])), float(np.median(d[horizon][close]))] \
+            if close.any() else []
+        out["imagination"][n] = row
+    if dis_l:
+        r = np.concatenate(dis_l, 1)  # (H, N)
+        near = (dist[1:][..., [names.index(n) for n in relevant]] <= 0.15).any(-1)  # (H, N)
+        out["disagreement"] = {"p10": float(np.percentile(r, 10)), "p50": float(np.percentile(r, 50)),
+                               "p90": float(np.percentile(r, 90)), "std": float(r.std()),
+                               "near_relevant_mean": float(r[near].mean()) if near.any() else float("nan"),
+                               "elsewhere_mean": float(r[~near].mean())}
+    return out
+
+
+def _table(res: dict[str, Any]) -> str:
+    relevant = ", ".join(res["relevant"])
+    lines = [f"{res['run']} ({res['checkpoint']}, method {res['method'] or '?'}, relevant {relevant})"]
+    for head, per in res["heads"].items():
+        lines.append(f"  {head}: object  positive  accuracy  always-no  AUC    precision  recall")
+        for n, q in per.items():
+            lines.append(f"    {n:12s} {q['positive_rate']:8.4f}  {q['accuracy']:8.4f}  {q['always_no_accuracy']:9.4f}"
+                         f"  {q['auc']:5.3f}  {q['precision']:9.3f}  {q['recall']:6.3f}")
+    for n, row in res["imagination"].items():
+        near = ", ".join(f"t{t} {row[f'near_t{t}']:.4f}" for t in STEPS if f"near_t{t}" in row)
+        lines.append(f"  imagined near {n}: {near}; close starts {row['close_starts']}, median distance "
+                     + " -> ".join(f"{x:.2f} m" for x in row["close_starts_median_m"]))
+    if "disagreement" in res:
+        d = res["disagreement"]
+        lines.append(f"  disagreement reward: p10 {d['p10']:.2f}, p50 {d['p50']:.2f}, p90 {d['p90']:.2f}; "
+                     f"near relevant {d['near_relevant_mean']:.2f}, elsewhere {d['elsewhere_mean']:.2f}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    res = probe(args.run, args.windows, args.recent, args.seed)
+    print(json.dumps(res, indent=2) if args.json else _table(res))
+    return 0

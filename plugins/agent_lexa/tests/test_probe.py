@@ -1,0 +1,55 @@
+"""``poel probe``: head quality numbers and a probe of a real (smoke-sized) POEL run."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from poel_agent_lexa.probe import head_quality
+
+POEL = [sys.executable, "-m", "poel_core"]
+
+
+def test_head_quality_separates_ranking_from_thresholded_accuracy():
+    rng = np.random.default_rng(0)
+    y = rng.random(5000) < 0.03
+    perfect = head_quality(y, np.where(y, 0.9, 0.1))
+    assert perfect["auc"] == pytest.approx(1.0) and perfect["precision"] == 1.0 and perfect["recall"] == 1.0
+    assert head_quality(y, np.where(y, 0.1, 0.9))["auc"] == pytest.approx(0.0)
+    # a head trained with positives weighted up: ranks perfectly, fires on 3x too many states
+    eager = np.where(y, 0.9, np.where(rng.random(5000) < 0.06, 0.7, 0.1))
+    q = head_quality(y, eager)
+    assert q["auc"] > 0.95 and q["recall"] == 1.0 and q["precision"] < 0.5
+    assert q["accuracy"] < q["always_no_accuracy"]  # below the always-"no" baseline, yet the better ranker
+
+
+@pytest.fixture(scope="module")
+def poel_run(tmp_path_factory):
+    rd = tmp_path_factory.mktemp("probe") / "poel"
+    out = subprocess.run([*POEL, "run", "--sim", "pybullet", "--agent", "lexa", "--config", "smoke", "--method", "poel",
+                          "--purpose", "learn to manipulate blue objects", "--detector", "oracle", "--interpreter",
+                          "rule", "--logdir", str(rd), "--no-progress", "--set", 'run.eval_goals=["posture_home"]'],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return rd
+
+
+def test_probe_of_a_poel_run_reports_heads_imagination_and_disagreement(poel_run):
+    out = subprocess.run([*POEL, "probe", str(poel_run), "--windows", "32", "--json"], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["method"] == "poel" and res["relevant"] == ["blue_cube"]
+    blue = res["heads"]["purpose_proximity"]["blue_cube"]
+    assert blue["positive_rate"] > 0  # POEL's episodes start near the blue cube, so the label fires
+    assert blue["always_no_accuracy"] == pytest.approx(1 - blue["positive_rate"])
+    imagined = res["imagination"]["blue_cube"]
+    assert all(0.0 <= imagined[f"near_t{t}"] <= 1.0 for t in (0, 5))
+    d = res["disagreement"]
+    assert d["p10"] <= d["p50"] <= d["p90"]
+
+
+def test_probe_refuses_a_directory_without_a_run(tmp_path):
+    out = subprocess.run([*POEL, "probe", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.count("\n") <= 2, out.stderr
