@@ -65,20 +65,26 @@ def test_declared_options_match_the_settings():
     assert record.option("api").choices == ("ollama", "openai")
 
 
-def test_run_takes_the_model_as_an_option(smollm2, threads, tmp_path, monkeypatch, capsys):
-    """``poel run --interpreter llava --set interpreter.model=PATH``: no environment variable; run.json keeps it."""
+def test_run_takes_the_interpreter_options(ollama, tmp_path, monkeypatch, capsys):
+    """``poel run --interpreter llava --set interpreter.KEY=V``: no environment variable; run.json keeps them.
+
+    The model server is the Ollama stand-in (an in-process GGUF takes the same path: ``model`` is one more
+    option, see test_purpose_in_process); a resume reads the options back from run.json.
+    """
     for var in ("POEL_LLAVA_MODEL", "POEL_LLAVA_MMPROJ", "POEL_LLAVA_SERVER", "POEL_LLAVA_API"):
         monkeypatch.delenv(var, raising=False)
     logdir = tmp_path / "run"
-    code = main(["run", "--agent", "random", "--config", "smoke", "--method", "poel", "--steps", "40",
-                 "--purpose", "learn to lift the red cube", "--interpreter", "llava",
-                 "--set", f"interpreter.model={smollm2}", "--set", f"interpreter.n_threads={threads}",
-                 "--set", 'run.eval_goals=["posture_home"]', "--logdir", str(logdir), "--no-progress", "--json"])
-    assert code == 0, capsys.readouterr().err
+    args = ["run", "--agent", "random", "--config", "smoke", "--method", "poel", "--purpose",
+            "learn to lift the red cube", "--interpreter", "llava", "--set", 'run.eval_goals=["posture_home"]',
+            "--logdir", str(logdir), "--no-progress", "--json"]
+    options = [f"interpreter.server={ollama.url}", "interpreter.api=ollama", "interpreter.model=llava:7b-v1.5-q4_0"]
+    assert main(args + ["--steps", "40"] + [x for o in options for x in ("--set", o)]) == 0, capsys.readouterr().err
     meta = json.loads((logdir / "run.json").read_text())
-    assert meta["options"] == {"interpreter": {"model": str(smollm2), "n_threads": threads}}
+    assert meta["options"] == {"interpreter": {"server": ollama.url, "api": "ollama", "model": "llava:7b-v1.5-q4_0"}}
     purpose = json.loads((logdir / "purpose.json").read_text())
-    assert purpose["interpreter"] == "llava" and purpose["interpretation"]["model"] == smollm2.name
+    assert purpose["interpretation"]["model"] == "llava:7b-v1.5-q4_0"
+    assert purpose["interpretation"]["relevant"] == ["red_cube"]
+    assert main(args + ["--steps", "60", "--resume"]) == 0, capsys.readouterr().err  # options from run.json
 
 
 def test_bench_interpreter(ollama, threads, capsys):
