@@ -16,7 +16,8 @@ of every call of the loop, for every env step, at every episode end and at
 the end. An installed plugin implements them like any hook; a run's own
 callbacks (a method's extra replay fields and metrics, the purpose record)
 are objects with ``@hookimpl`` methods of the same names, registered for
-that run only. An implementation takes only the arguments it needs.
+that run only (a callback with none is an error: the loop has no other
+extension mechanism). An implementation takes only the arguments it needs.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import os
 import traceback
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
@@ -422,8 +422,8 @@ class RunHooks:
             name = f"run-callback-{i}-{type(cb).__name__}"
             self.pm.register(cb, name=name)
             if not self.pm.get_hookcallers(cb):
-                self.pm.unregister(name=name)
-                self.pm.register(_UndeclaredCallback(cb), name=name)
+                raise TypeError(f"run callback {type(cb).__name__} implements no run hook: mark its methods with "
+                                f"@hookimpl and name them after one of {', '.join(hookspecs.RUN_HOOKS)}")
         self.pm.check_pending()  # a misspelled run-hook name fails here
 
     def call(self, hook: str, **kwargs: Any) -> list[Any]:
@@ -436,41 +436,3 @@ class RunHooks:
         for part in self.call(hook, **kwargs):
             out.update(part)
         return out
-
-
-_UNDECLARED = {"on_start": "poel_run_start", "step_fields": "poel_step_fields", "episode_metrics": "poel_episode_end"}
-
-
-class _UndeclaredCallback:
-    """Transition only: a run callback with the old undeclared methods, called through the declared hooks.
-
-    Callbacks written before the run hooks were declared (``on_start(rundir)``,
-    ``step_fields(info, plan)``, ``episode_metrics(summary)``) keep working
-    with a ``DeprecationWarning``; new code marks ``poel_*`` methods with
-    ``@hookimpl``. A callback with neither is an error.
-    """
-
-    def __init__(self, cb: object) -> None:
-        found = [m for m in _UNDECLARED if callable(getattr(cb, m, None))]
-        if not found:
-            raise TypeError(f"run callback {type(cb).__name__} implements no run hook: mark its methods with "
-                            f"@hookimpl and name them after one of {', '.join(hookspecs.RUN_HOOKS)}")
-        import warnings
-
-        warnings.warn(f"run callback {type(cb).__name__} uses undeclared methods ({', '.join(found)}); "
-                      f"rename them {', '.join(_UNDECLARED[m] for m in found)} and mark them @hookimpl",
-                      DeprecationWarning, stacklevel=3)
-        self.cb = cb
-
-    @hookspecs.hookimpl
-    def poel_run_start(self, rundir: Any) -> None:
-        if hasattr(self.cb, "on_start"):
-            self.cb.on_start(rundir)
-
-    @hookspecs.hookimpl
-    def poel_step_fields(self, info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | None:
-        return self.cb.step_fields(info, plan) if hasattr(self.cb, "step_fields") else None
-
-    @hookspecs.hookimpl
-    def poel_episode_end(self, summary: Mapping[str, float]) -> Mapping[str, float] | None:
-        return self.cb.episode_metrics(summary) if hasattr(self.cb, "episode_metrics") else None

@@ -101,14 +101,15 @@ def test_bad_callbacks_fail_before_the_run():
         RunHooks([Misspelled()], Registry(strict=False))
 
 
-def test_undeclared_callbacks_still_run_with_a_warning():
+def test_undeclared_methods_are_not_hooks():
+    """The loop has one extension mechanism: a callback with the old duck-typed method names is refused."""
+
     class Old:
         def step_fields(self, info, plan):
             return {"x": np.zeros(2)}
 
-    with pytest.warns(DeprecationWarning, match="rename them poel_step_fields"):
-        hooks = RunHooks([Old()], Registry(strict=False))
-    assert set(hooks.merged("poel_step_fields", info={}, plan=None)) == {"x"}
+    with pytest.raises(TypeError, match="Old implements no run hook: mark its methods with @hookimpl"):
+        RunHooks([Old()], Registry(strict=False))
 
 
 def test_run_hooks_are_declared_and_documented():
