@@ -9,7 +9,10 @@ whose names match the specs below, exposed through an entry point in the
 
 Collection hooks return an iterable of typed backend records; the registry
 collects them from every plugin, so one plugin may offer several backends
-and several plugins may offer backends of one kind.
+and several plugins may offer backends of one kind. A record's ``options``
+(:class:`~poel_core.records.Option`) declare what ``--set <section>.<name>=V``
+may pass to its factory. ``docs/plugins.md`` has a runnable example of
+every hook.
 
 Run hooks (:data:`RUN_HOOKS`) are called by the training loop: at the start
 of every call of the loop, for every env step, at every episode end and at
@@ -45,16 +48,18 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 def poel_simulators() -> Iterable[SimulatorBackend]:
     """Simulators that build the core's tabletop scene.
 
-    The factory takes keyword options and returns an object that satisfies
-    :class:`poel_core.simulator.Simulator`. Example::
+    The factory is called as ``factory(scene=SCENE, **options)`` and returns
+    an object that satisfies :class:`poel_core.simulator.Simulator` (whose
+    docstring states the conventions: units, quaternion order, joint chain,
+    segmentation ids). Example::
 
         @hookimpl
         def poel_simulators():
-            def make(**options):
+            def make(scene, **options):
                 from .sim import MySim          # heavy import inside
-                return MySim(**options)
-            return [SimulatorBackend("mysim", make, "My physics engine",
-                                     {"depth", "segmentation"})]
+                return MySim(scene, **options)
+            return [SimulatorBackend("mysim", make, "My physics engine", {"depth", "segmentation"},
+                                     (Option("substeps", int, 4, "physics steps per control step"),))]
     """
 
 
