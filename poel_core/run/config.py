@@ -31,16 +31,19 @@ _BASE: dict[str, dict[str, Any]] = {
                 "keep_checkpoints": 2, "time_limit": 0},
         "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
     },
-    # cpu: LEXA's one update every 5 env steps at 16 x 24. One 32 x 24 update every 10 steps (the same
-    # replay ratio, half the updates) runs 2.3x faster but reached reaching 0.00 where this schedule
-    # reached 0.33 (docs/results/bench-agent.md), so it is an option (--set run.train_every=10
-    # --set replay.batch=32), not the default. Evaluations: 3 episodes per goal every 10,000 steps.
+    # cpu: one 32 x 24 update every 10 env steps: LEXA's replay ratio (replayed steps per env step) with
+    # half its gradient steps. An update is bound by the number of small operations, not by the rows,
+    # so this runs the whole loop 2.3x faster than LEXA's one 16 x 24 update every 5 steps; over four
+    # 100,000-step LEXA runs it ended at posture 0.92 and reaching 0.38 (mean), where the one run of the
+    # older schedule ended at 1.00 and 0.33 (docs/results/bench-agent.md). The older schedule stays one
+    # option away: --set run.train_every=5 --set replay.batch=16. Evaluations: 3 episodes per goal
+    # every 10,000 steps.
     "cpu": {
         "env": {"obs_mode": "state", "episode_length": 50, "action_repeat": 1, "init": "home"},
-        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 5, "eval_every": 10_000,
+        "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 10, "eval_every": 10_000,
                 "eval_episodes": 3, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
                 "keep_checkpoints": 2, "time_limit": 0},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 16, "length": 24},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},
