@@ -345,6 +345,9 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
                                                                 last_eval["categories"].items()))
             if step // int(run_cfg["checkpoint_every"]) > step0 // int(run_cfg["checkpoint_every"]) or final:
                 last_ckpt = do_checkpoint(step)
+                if not final:  # resuming starts a fresh simulator (PyBullet keeps traces of past contacts
+                    env.close()  # through a reset): so does the run itself, and resumes stay bit-exact
+                    env = make_env(opts.sim, cfg, opts.options.get("sim"))
             postfix = {"upd/s": f"{upd_n / upd_t:.2f}" if upd_t else "-"}
             postfix |= _main_losses({k: v[-1] for k, v in pending.items()}, progress_keys)
             if last_eval is not None:
