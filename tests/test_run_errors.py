@@ -65,6 +65,8 @@ def test_a_checkpoint_of_another_configuration_is_refused_in_one_line(tmp_path, 
     err = _one_line(*_run(capsys, logdir, *small, "--resume", agent="lexa", steps=60))
     assert "ckpt_0000000040 does not fit this run's agent" in err and "size mismatch" in err
     assert "resume from ckpt_0000000020" in err
+    err = _one_line(main(["eval", str(logdir)]), capsys.readouterr().err)  # poel eval reads it the same way
+    assert "ckpt_0000000040 does not fit this run's agent" in err
 
 
 def test_a_state_file_missing_a_key_is_refused_in_one_line(random_run, capsys):
