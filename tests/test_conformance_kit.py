@@ -8,14 +8,25 @@ everything would fail here.
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 from typing import Any
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
 
 from poel_core.records import Interpretation
 from poel_core.registry import create
-from poel_core.testing import check_detector, check_interpreter, check_reward, check_simulator, checks
+from poel_core.testing import (
+    CrossBackendConformance,
+    check_detector,
+    check_interpreter,
+    check_reward,
+    check_simulator,
+    checks,
+)
 
 CAPS = {"depth", "segmentation", "set_state"}
 
@@ -169,3 +180,91 @@ def test_broken_reward_is_named(term, caps, message):
 
 def test_a_sound_reward_passes():
     check_reward(ConstantReward(1.0), {"binary"})
+
+
+# ------------------------------------------------------------------ cross-backend checks from a package
+SIM_PACKAGE = {
+    "poel_sim_kitpkg/__init__.py": '"""A simulator package outside the repository: PyBullet under its own names."""\n',
+    "poel_sim_kitpkg/plugin.py": '''
+import numpy as np
+from poel_sim_pybullet.sim import PyBulletSim
+
+from poel_core import SimulatorBackend, hookimpl
+
+CAPS = {"depth", "segmentation", "set_state"}
+
+
+class SoundSim(PyBulletSim):
+    """The reference engine subclassed: it must pass every pair check it is run through."""
+
+
+class ShiftedSim(PyBulletSim):
+    """Reports every object 5 mm along x from where it is: the pair checks must see it."""
+
+    def get_state(self):
+        state = super().get_state()
+        for obj in state.objects.values():
+            obj.position = obj.position + np.array([0.005, 0.0, 0.0])
+        return state
+
+
+@hookimpl
+def poel_simulators():
+    return [SimulatorBackend("kit_sound", SoundSim, "PyBullet, subclassed", CAPS),
+            SimulatorBackend("kit_shifted", ShiftedSim, "PyBullet, objects reported 5 mm off", CAPS)]
+''',
+    # the one subclass a package writes, plus a gap declared on a check that passes: it must fail (strict)
+    "tests/test_cross.py": '''
+from poel_core.testing import CrossBackendConformance
+
+
+class TestSound(CrossBackendConformance):
+    simulator_name = "kit_sound"
+
+
+class TestShifted(CrossBackendConformance):
+    simulator_name = "kit_shifted"
+
+
+class TestClosedGap(CrossBackendConformance):
+    simulator_name = "kit_sound"
+    known_gaps = {"test_camera_parameters_agree": "declared, but the cameras agree"}
+''',
+    "pyproject.toml": '[project]\nname = "poel-sim-kitpkg"\nversion = "0.1"\n\n[tool.pytest.ini_options]\n',
+}
+#: a few fast pair checks (the full kit takes minutes; tests/cross_backend runs all of it on MuJoCo)
+SELECTED = "reset_agrees or camera_parameters_agree or same_spaces_and_info or test_reset_puts_objects"
+
+
+def test_a_simulator_package_runs_the_cross_backend_checks(tmp_path):
+    """A package in a temporary folder, found through its entry point (a ``.dist-info`` on ``PYTHONPATH``,
+    not installed), runs the kit's cross-backend checks against PyBullet with one subclass."""
+    for rel, text in SIM_PACKAGE.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    info = tmp_path / "poel_sim_kitpkg-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: poel-sim-kitpkg\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[poel]\nkitpkg = poel_sim_kitpkg.plugin\n")
+    report = tmp_path / "report.xml"
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", SELECTED,
+                    f"--junitxml={report}", "tests"], cwd=tmp_path, env=env, capture_output=True, timeout=600)
+    outcomes: dict[str, dict[str, str]] = {}
+    for case in ElementTree.parse(report).iter("testcase"):
+        problem = next((c for c in case if c.tag in ("failure", "error", "skipped")), None)
+        verdict = "passed" if problem is None else f"{problem.tag}: {problem.get('message', '')}"
+        outcomes.setdefault(case.get("classname").rsplit(".", 1)[-1], {})[case.get("name")] = verdict
+    sound, shifted, closed = outcomes["TestSound"], outcomes["TestShifted"], outcomes["TestClosedGap"]
+    assert len(sound) == 10 and set(sound.values()) == {"passed"}, sound
+    for seed in (0, 1, 7):
+        verdict = shifted[f"test_reset_agrees_between_simulators[{seed}]"]
+        assert verdict.startswith("failure") and "mm apart after reset" in verdict, verdict
+    assert shifted["test_camera_parameters_agree[size0]"] == "passed"  # the camera is not what was broken
+    gap = closed["test_camera_parameters_agree[size0]"]
+    assert gap.startswith("failure") and "XPASS(strict)" in gap, gap
+
+
+def test_a_known_gap_must_name_a_check():
+    with pytest.raises(TypeError, match="names no check"):
+        type("TestTypo", (CrossBackendConformance,), {"known_gaps": {"test_pushed_cubes_end_within_3cm": "x"}})

@@ -12,18 +12,25 @@ fixture::
 
         capabilities = {"text", "exact"}   # flags select the optional checks
 
+A simulator is held to the PyBullet reference the same way: subclass
+``CrossBackendConformance`` and set ``simulator_name`` (see
+``poel_core.testing.cross``).
+
 Outside pytest, the ``check_*`` functions run the same checks and raise
 ``AssertionError`` with a message naming the broken rule.
 """
 
 from .checks import check_detector, check_interpreter, check_reward, check_simulator
+from .cross import CrossBackendConformance, TaskConformance
 from .mixins import DetectorConformance, InterpreterConformance, RewardConformance, SimulatorConformance
 
 __all__ = [
+    "CrossBackendConformance",
     "DetectorConformance",
     "InterpreterConformance",
     "RewardConformance",
     "SimulatorConformance",
+    "TaskConformance",
     "check_detector",
     "check_interpreter",
     "check_reward",
