@@ -162,7 +162,7 @@ def _purpose_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objects", help="comma-separated object names, or a JSON file of scene objects")
     p.add_argument("--sim", help="take the objects from this simulator's ground truth")
     p.add_argument("--audio", help="a WAV file with the spoken purpose (needs a speech plugin)")
-    p.add_argument("--speech", default="sphinx", help="speech backend for --audio (default: sphinx)")
+    p.add_argument("--speech", default="whisper", help="speech backend for --audio (default: whisper)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="a backend option: interpreter.KEY (e.g. interpreter.model=PATH for llava), speech.KEY, "
                    "sim.KEY (with --sim); 'poel plugins' lists each backend's options (repeatable)")

@@ -36,7 +36,7 @@ def _run_args(p: argparse.ArgumentParser) -> None:
                    "terms and episode start together")
     p.add_argument("--purpose", default="", help='the purpose, e.g. "learn to manipulate blue objects"')
     p.add_argument("--purpose-audio", default="", help="a WAV file with the spoken purpose (speech plugin)")
-    p.add_argument("--speech", default="sphinx", help="speech backend for --purpose-audio (default: sphinx)")
+    p.add_argument("--speech", default="whisper", help="speech backend for --purpose-audio (default: whisper)")
     p.add_argument("--detector", default="oracle", help="detector backend for the first frame (default: oracle)")
     p.add_argument("--interpreter", default="rule", help="purpose interpreter backend (default: rule)")
 

@@ -1,4 +1,4 @@
-"""Speech to text for POEL purposes: offline PocketSphinx (``sphinx``), and Whisper/Vosk on local models."""
+"""Speech to text for POEL purposes: offline PocketSphinx (``sphinx``) and Vosk on a local model."""
 
 from .sphinx import SphinxSpeech
 

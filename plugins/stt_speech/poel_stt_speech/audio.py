@@ -105,6 +105,7 @@ def load(path: str | Path) -> Clip:
     if not p.is_file():
         what = "is a directory" if p.is_dir() else "does not exist"
         raise PoelError(f"audio file {str(path)!r} {what}", "pass the path of a WAV, FLAC or AIFF file")
+    _require_complete(p)
     try:
         with sr.AudioFile(str(p)) as src:
             data = sr.Recognizer().record(src)
@@ -116,6 +117,33 @@ def load(path: str | Path) -> Clip:
         return converted
     raw = data.get_raw_data(convert_rate=RATE, convert_width=2)
     return Clip(np.frombuffer(raw, dtype="<i2").copy(), p.name)
+
+
+def _require_complete(path: Path) -> None:
+    """Refuse an empty file, and a WAV whose samples stop before its header says they end.
+
+    Python's ``wave`` reads a cut-off WAV without complaint, so half a
+    sentence would be decoded as if it were the whole purpose. A data size
+    of 0 or 0xFFFFFFFF is what streaming writers leave; those are read as is.
+    """
+    size = path.stat().st_size
+    if size == 0:
+        raise PoelError(f"audio file {path.name} is empty (0 bytes)", "record the purpose again")
+    with path.open("rb") as f:
+        if f.read(12)[:4] != b"RIFF":
+            return
+        pos = 12
+        while pos + 8 <= size:
+            f.seek(pos)
+            header = f.read(8)
+            chunk, length = header[:4], int.from_bytes(header[4:], "little")
+            if chunk == b"data":
+                held = size - pos - 8
+                if length not in (0, 0xFFFFFFFF) and length > held:
+                    raise PoelError(f"audio file {path.name} is truncated: its header promises {length} bytes "
+                                    f"of samples and it holds {held}", "record or copy the file again")
+                return
+            pos += 8 + length + (length & 1)  # chunks are padded to an even length
 
 
 def _via_sox(path: Path) -> Clip | None:

@@ -12,12 +12,18 @@ from poel_core.speech import scene_vocabulary
 
 from .sphinx import MODES
 
+#: The backend ``poel listen`` uses without --speech: the best of ``poel bench speech`` (see the README).
+DEFAULT_SPEECH = "whisper"
+#: Backends that load a model the user may name (``--model``).
+MODEL_BACKENDS = ("whisper", "vosk")
+
 
 def _speech_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--speech", default="sphinx", help="speech backend (default: sphinx)")
+    p.add_argument("--speech", default=DEFAULT_SPEECH, help=f"speech backend (default: {DEFAULT_SPEECH})")
     p.add_argument("--mode", choices=MODES, default="scene",
-                   help="scene: constrained to the scene's purposes (default); open: general language model")
-    p.add_argument("--model", help="local model path for whisper or vosk")
+                   help="scene: decoding shaped by the scene's words (default); open: the engine's general model")
+    p.add_argument("--model", help="local model for whisper (a CTranslate2 folder; default: bundled tiny.en) "
+                                   "or vosk")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="option passed to the speech backend (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="speech.KEY=VALUE",
@@ -45,6 +51,8 @@ def listen_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=4.0, help="recording length with --mic (default: 4)")
     p.add_argument("--device", help="input device index or name for --mic")
     p.add_argument("--objects", help="scene objects whose words to listen for (as for 'poel purpose')")
+    p.add_argument("--interpreter", default="rule",
+                   help="interpreter that says which objects the heard purpose is about (default: rule)")
     _speech_args(p)
     p.add_argument("--json", action="store_true", help="print JSON")
 
@@ -60,29 +68,36 @@ def listen(args: argparse.Namespace) -> int:
         clip = audio_io.record(args.seconds, device)
     else:
         clip = audio_io.load(args.audio)
-    heard = stt.transcribe(clip, vocabulary=scene_vocabulary(scene_objects(args.objects, None)))
+    objects = scene_objects(args.objects, None)
+    heard = stt.transcribe(clip, vocabulary=scene_vocabulary(objects))
+    meaning = get_registry().create("interpreter", args.interpreter).interpret(heard.text, objects)
     if args.json:
         print(json.dumps(heard.to_dict() | {"backend": args.speech, "mode": args.mode,
-                                            "seconds": round(clip.seconds, 3)}, indent=2))
+                                            "seconds": round(clip.seconds, 3), "relevant": list(meaning.relevant),
+                                            "rationale": meaning.rationale}, indent=2))
     else:
         conf = f"  (confidence {heard.confidence:.2f})" if heard.confidence is not None else ""
         print(f"{heard.text}{conf}")
+        print(f"relevant: {', '.join(meaning.relevant) or 'none'}  ({meaning.rationale})")
     return 0
 
 
 # ---------------------------------------------------------------- bench speech
 def bench_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--modes", default=",".join(MODES), help="comma-separated modes (default: scene,open)")
-    p.add_argument("--voices", help="comma-separated espeak-ng voices NAME[:WPM] (default: en-us+klatt:140,en-us:140)")
-    p.add_argument("--speech", default="sphinx", help="speech backend (default: sphinx)")
-    p.add_argument("--model", help="local model path for whisper or vosk")
+    p.add_argument("--voices", help="comma-separated espeak-ng voices NAME[:WPM] "
+                                    "(default: en-us+klatt:140,en-us:140,en-gb+f3:140)")
+    p.add_argument("--speech", help="comma-separated speech backends (default: every installed one)")
+    p.add_argument("--model", help="local model for the backends that load one (whisper, vosk)")
     p.add_argument("--interpreter", default="rule", help="interpreter that checks the objects (default: rule)")
-    p.add_argument("--limit", type=int, help="only the first N phrases")
+    p.add_argument("--limit", type=int, help="only the first N phrases of each group, and N distractors")
     p.add_argument("--trials", action="store_true", help="with --json, include every sentence's result")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
 def bench(args: argparse.Namespace) -> int:
+    import sys
+
     from .bench import VOICES, parse_voice, run
 
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
@@ -90,22 +105,33 @@ def bench(args: argparse.Namespace) -> int:
     if bad or not modes:
         raise ConfigError(f"unknown mode(s) {bad or modes}", f"choose from: {', '.join(MODES)}")
     voices = [parse_voice(v.strip()) for v in args.voices.split(",") if v.strip()] if args.voices else list(VOICES)
-    options = {"model": args.model} if args.model else {}
-    report = run(modes, voices, limit=args.limit, backend=args.speech, interpreter=args.interpreter, **options)
+    backends = [b.strip() for b in args.speech.split(",") if b.strip()] if args.speech else None
+    for name in backends or ():
+        get_registry().get("speech", name)  # an unknown name fails now, with the list of names
+    options = {b: {"model": args.model} for b in MODEL_BACKENDS} if args.model else {}
+    report = run(modes, voices, limit=args.limit, backends=backends, backend_options=options,
+                 interpreter=args.interpreter, progress=lambda line: print(line, file=sys.stderr, flush=True))
     if args.json:
         if not args.trials:
             for r in report["runs"]:
                 r.pop("trials")
         print(json.dumps(report, indent=2))
         return 0
-    print(f"{report['phrases']} synthesised purpose phrasings")
-    for r in report["runs"]:
-        print(f"{r['voice']} / {r['mode']}: sentence accuracy {r['sentence_accuracy']:.0%}, WER {r['wer']:.3f}, "
-              f"{r['cpu_realtime_factor']:.3f} s CPU ({r['realtime_factor']:.3f} s wall) per s of audio, "
-              f"refused {r['refused']}, "
-              f"objects right for {r['objects_right']}/{r['objects_checked']} exactly recognised, "
-              f"distractors refused {r['distractors_refused']}/{r['distractors']}")
-        for t in r["trials"]:
-            if not t["exact"]:
-                print(f"    said {t['text']!r}, heard {t['heard']!r}")
+    print(f"{report['phrases']} purposes ({report['grammar_phrases']} in the scene grammar, "
+          f"{report['free_phrases']} in free words), voices: {', '.join(report['voices'])}")
+    for name, why in report["skipped"].items():
+        print(f"{name}: not measured ({why})")
+    print("backend  mode   grammar: sent  WER    objects | free: sent  WER    objects | distractors | RTF cpu (wall)")
+    for r in report["summary"]:
+        cells = []
+        for group in ("grammar", "free"):
+            g = r.get(group)
+            cells.append(f"{g['sentence_accuracy']:5.0%} {g['wer']:6.3f} {g['object_accuracy']:6.0%}" if g
+                         else " " * 20)
+        refused = "-" if r["distractors_refused"] is None else f"{r['distractors_refused']:.0%}"
+        print(f"{r['backend']:8} {r['mode']:6} {cells[0]:>24} | {cells[1]:>20} | {refused:>11} | "
+              f"{r['cpu_realtime_factor']:.3f} ({r['realtime_factor']:.3f})")
+    if report["best"]:
+        print(f"best: {report['best']['backend']} / {report['best']['mode']} (score {report['best']['score']:.3f}: "
+              "mean of the two object accuracies and the distractor refusal rate)")
     return 0

@@ -1,21 +1,16 @@
-"""``whisper`` and ``vosk`` backends: engines whose model files the user provides.
+"""The ``vosk`` backend: an engine whose model files the user provides.
 
-Neither model can ship with the package, so each backend takes a local
-path (option ``model``, or an environment variable so that ``poel purpose
---audio`` and ``poel run`` pick it up) and fails with a message naming
-both when none is given. ``scene`` mode narrows each engine to the scene's
-words the way the engine allows: Whisper gets them as its initial prompt,
-Vosk as its recognition grammar.
-
-* whisper: a faster-whisper (CTranslate2) model directory, or an
-  openai-whisper ``.pt`` checkpoint file;
-* vosk: an unpacked Vosk model directory.
+No Vosk model is on PyPI, so the backend takes a local path (option
+``model``, or ``POEL_VOSK_MODEL`` so that ``poel purpose --audio`` and
+``poel run`` pick it up) and fails with a message naming both when none is
+given. ``scene`` mode gives Vosk the scene's words as its recognition
+grammar. (Whisper, whose tiny.en model does ship as a wheel, is the
+``poel-stt-whisper`` package.)
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,10 +22,9 @@ from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 from . import audio as audio_io
-from .grammar import grammar_words, lexicon, words_of
+from .grammar import grammar_words, lexicon
 from .sphinx import MODES
 
-WHISPER_ENV = "POEL_WHISPER_MODEL"
 VOSK_ENV = "POEL_VOSK_MODEL"
 
 
@@ -63,59 +57,6 @@ def _words(vocabulary: Sequence[str] | None) -> list[str]:
 
 def _nothing(source: str, engine: str) -> PoelError:
     return PoelError(f"no purpose recognised in {source} ({engine})", "speak a purpose such as 'pick up the red cube'")
-
-
-class WhisperSpeech:
-    """OpenAI Whisper on a local model: faster-whisper for a directory, openai-whisper for a ``.pt`` file."""
-
-    name = "whisper"
-
-    def __init__(self, model: str | None = None, mode: str = "scene", language: str = "en",
-                 device: str = "cpu", compute_type: str = "int8") -> None:
-        self.mode = _check_mode(mode)
-        self.path = model_path("whisper", model, WHISPER_ENV,
-                               "a faster-whisper model directory or an openai-whisper .pt file")
-        self.language, self.device, self.compute_type = language, device, compute_type
-        self._model: Any = None
-
-    def _load(self) -> Any:
-        if self._model is None:
-            if self.path.is_dir():
-                try:
-                    from faster_whisper import WhisperModel
-                except ImportError as exc:
-                    raise MissingDependencyError(f"a Whisper model directory needs faster-whisper: {exc}",
-                                                 "install it with: pip install faster-whisper") from exc
-                self._model = ("faster", WhisperModel(str(self.path), device=self.device,
-                                                      compute_type=self.compute_type))
-            else:
-                try:
-                    import whisper
-                except ImportError as exc:
-                    raise MissingDependencyError(f"a Whisper .pt checkpoint needs openai-whisper: {exc}",
-                                                 "install it with: pip install openai-whisper") from exc
-                self._model = ("openai", whisper.load_model(str(self.path), device=self.device))
-        return self._model
-
-    def transcribe(self, audio: str | Path | audio_io.Clip, vocabulary: Sequence[str] | None = None) -> Purpose:
-        import numpy as np
-
-        clip = (audio if isinstance(audio, audio_io.Clip) else audio_io.load(audio)).require_sound()
-        samples = clip.samples.astype(np.float32) / 32768.0  # (N,) in [-1, 1], 16 kHz as Whisper expects
-        prompt = ("A robot purpose using the words: " + ", ".join(_words(vocabulary)) + ".") \
-            if self.mode == "scene" else None
-        flavour, model = self._load()
-        if flavour == "faster":
-            segments, _ = model.transcribe(samples, language=self.language, initial_prompt=prompt, beam_size=5)
-            parts = [(s.text, s.avg_logprob) for s in segments]
-        else:
-            result = model.transcribe(samples, language=self.language, initial_prompt=prompt, fp16=False)
-            parts = [(s["text"], s["avg_logprob"]) for s in result["segments"]]
-        text = " ".join(words_of(" ".join(t for t, _ in parts)))
-        if not text:
-            raise _nothing(clip.source, "whisper")
-        confidence = math.exp(sum(lp for _, lp in parts) / len(parts))  # mean token probability, geometric
-        return Purpose(text=text, source="speech", confidence=round(confidence, 3))
 
 
 class VoskSpeech:

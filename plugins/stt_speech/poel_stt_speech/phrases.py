@@ -3,7 +3,8 @@
 It is data shipped with the package (``data/phrases.json``) so that the
 tests and ``poel bench speech`` measure the same sentences. ``relevant``
 names objects of the core's default scene. Distractors (sentences that are
-not purposes) measure how often scene mode refuses what it should.
+not purposes) measure how often a recogniser refuses what it should;
+free phrases are purposes in everyday words outside the scene grammar.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ class Phrase:
 
     text: str
     relevant: tuple[str, ...]
+    free: bool = False  # in the user's own words, outside the scene grammar
 
     @property
     def words(self) -> list[str]:
@@ -35,6 +37,11 @@ def _data() -> dict:
 def load_phrases() -> list[Phrase]:
     """Every phrasing of the set, in file order."""
     return [Phrase(p["text"], tuple(p["relevant"])) for p in _data()["phrases"]]
+
+
+def load_free_phrases() -> list[Phrase]:
+    """Purposes in everyday words that the scene grammar does not contain."""
+    return [Phrase(p["text"], tuple(p["relevant"]), free=True) for p in _data()["free_phrases"]]
 
 
 def load_distractors() -> list[str]:

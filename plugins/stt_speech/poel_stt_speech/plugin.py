@@ -1,4 +1,7 @@
-"""Entry point of the speech plugin: the ``sphinx``, ``whisper`` and ``vosk`` backends and two commands."""
+"""Entry point of the speech plugin: the ``sphinx`` and ``vosk`` backends and two commands.
+
+The ``whisper`` backend is its own package, ``poel-stt-whisper`` (plugins/stt_whisper).
+"""
 
 from __future__ import annotations
 
@@ -10,12 +13,6 @@ def _sphinx(**options: object):
     from .sphinx import SphinxSpeech
 
     return SphinxSpeech(**options)
-
-
-def _whisper(**options: object):
-    from .local_models import WhisperSpeech
-
-    return WhisperSpeech(**options)
 
 
 def _vosk(**options: object):
@@ -40,8 +37,6 @@ def poel_speech():
     return [
         SpeechBackend("sphinx", _sphinx, "CMU PocketSphinx, offline; mode=scene (grammar of the scene) or open",
                       {"offline", "grammar", "file", "microphone"}, SPHINX_OPTIONS),
-        SpeechBackend("whisper", _whisper, "Whisper on a local model (model=PATH or POEL_WHISPER_MODEL)",
-                      {"offline", "local-model", "file", "microphone"}),
         SpeechBackend("vosk", _vosk, "Vosk on a local model (model=PATH or POEL_VOSK_MODEL)",
                       {"offline", "local-model", "grammar", "file", "microphone"}),
     ]

@@ -82,3 +82,26 @@ def _run(cmd: list[str]) -> None:
     if proc.returncode != 0:
         raise PoelError(f"{cmd[0]} failed: {proc.stderr.strip() or proc.stdout.strip()}",
                         f"check that {cmd[0]} works: {' '.join(cmd[:2])} ...")
+
+
+#: Sounds that are not speech, as sox makes them: a recogniser must refuse each.
+NOISES = {
+    "white noise": ["synth", "2", "whitenoise", "vol", "0.3"],
+    "mains hum": ["synth", "2", "sine", "50", "sine", "100", "vol", "0.5"],
+    "silence": ["trim", "0", "2"],
+}
+
+
+def noise(kind: str, directory: Path | None = None) -> Path:
+    """A 2 s 16 kHz WAV of one of :data:`NOISES` (cached)."""
+    require_tools()
+    if kind not in NOISES:
+        raise PoelError(f"unknown noise {kind!r}", f"choose one of: {', '.join(NOISES)}")
+    directory = directory or cache_dir()
+    out = directory / f"noise-{kind.replace(' ', '-')}.wav"
+    if not out.exists():
+        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+            final = Path(tmp) / "out.wav"
+            _run(["sox", "-R", "-n", "-r", "16000", "-c", "1", "-b", "16", str(final), *NOISES[kind]])
+            final.replace(out)
+    return out

@@ -48,7 +48,7 @@ def test_formats_speechrecognition_cannot_read_go_through_sox(tmp_path, say):
     assert audio.load(out).seconds == pytest.approx(0.5, abs=0.01)
 
 
-@pytest.mark.parametrize("content", [b"", b"hello, not audio", bytes(range(256)) * 20])
+@pytest.mark.parametrize("content", [b"hello, not audio", bytes(range(256)) * 20])
 def test_unreadable_files_are_a_poel_error_with_a_conversion_hint(tmp_path, content):
     path = tmp_path / "bad.wav"
     path.write_bytes(content)
@@ -91,3 +91,25 @@ def test_recording_length_is_checked_and_a_missing_device_explains_itself():
         assert exc.hint
     else:  # a machine with a microphone records the asked length
         assert clip.samples.dtype == np.int16 and clip.seconds == pytest.approx(0.3, abs=0.05)
+
+
+def test_an_empty_file_and_a_truncated_wav_are_refused(tmp_path):
+    empty = tmp_path / "empty.wav"
+    empty.write_bytes(b"")
+    with pytest.raises(PoelError, match=r"is empty \(0 bytes\)"):
+        audio.load(empty)
+    whole = _tone(tmp_path / "whole.wav", seconds=1.0)
+    cut = tmp_path / "cut.wav"
+    cut.write_bytes(whole.read_bytes()[:10000])  # the header still promises 1 s of samples
+    with pytest.raises(PoelError, match="is truncated") as info:
+        audio.load(cut)
+    assert "32000 bytes" in info.value.message
+    assert audio.load(whole).seconds == pytest.approx(1.0)
+
+
+def test_a_streamed_wav_with_an_unknown_length_is_read(tmp_path):
+    data = bytearray(_tone(tmp_path / "t.wav", seconds=0.5).read_bytes())
+    data[40:44] = (0xFFFFFFFF).to_bytes(4, "little")  # what a writer that cannot seek back leaves
+    streamed = tmp_path / "streamed.wav"
+    streamed.write_bytes(bytes(data))
+    audio._require_complete(streamed)  # not refused as truncated

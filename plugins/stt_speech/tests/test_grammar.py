@@ -133,3 +133,11 @@ def _fsg_accepts(start: int, final: int, arcs: dict[int, list[tuple[int, str | N
     for w in words:
         current = closure({n for s in current for n, word in arcs.get(s, []) if word == w})
     return final in current
+
+
+def test_the_free_word_purposes_are_outside_the_grammar():
+    from poel_stt_speech.phrases import load_free_phrases
+
+    free = load_free_phrases()
+    assert len(free) * 3 >= len(free) + len(load_phrases())  # at least a third of the purposes
+    assert not [p.text for p in free if DFA.accepts(p.words)]

@@ -115,7 +115,7 @@ def test_open_mode_uses_the_general_language_model(say):
 
 def test_backends_are_registered_and_satisfy_the_protocol():
     names = get_registry().names("speech")
-    assert {"sphinx", "whisper", "vosk"} <= set(names)
+    assert {"sphinx", "vosk"} <= set(names)
     assert isinstance(create("speech", "sphinx"), SpeechToText)
 
 
