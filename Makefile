@@ -20,7 +20,7 @@ SYSTEM_PACKAGES := espeak-ng sox libegl1 libosmesa6
 # only the tests need these (the report test renders the page in headless Chromium); 'make demo' does not
 TEST_SYSTEM_PACKAGES := chromium
 
-.PHONY: install install-demo demo test test-slow lint system-deps test-system-deps clean
+.PHONY: install install-demo demo test test-isolated test-slow lint system-deps test-system-deps clean
 
 install-demo: $(DEMO_STAMP)
 
@@ -71,6 +71,24 @@ demo: install-demo
 test: install test-system-deps
 	$(BIN)/ruff check .
 	$(BIN)/pytest -q -m "not slow"
+	@$(MAKE) --no-print-directory test-isolated
+
+# The plugins are independent: the core and one plugin alone (with only what they declare) in a fresh
+# virtual environment, and that plugin's tests there. pip resolves from the local index; the core needs no
+# torch, so this is the core's light dependencies and pytest. ISOLATED_PLUGIN=detector_oracle picks another.
+ISOLATED_PLUGIN ?= llm_rule
+ISOLATED_VENV ?= build/venv-$(ISOLATED_PLUGIN)
+test-isolated:
+	@rm -rf $(ISOLATED_VENV) && $(PYTHON) -m venv $(ISOLATED_VENV)
+	@echo "isolated test: the core and plugins/$(ISOLATED_PLUGIN) alone in a fresh $(ISOLATED_VENV)"
+	@$(ISOLATED_VENV)/bin/pip install -q "setuptools>=77" "pytest>=7" $(PIP_FILTER)
+	@$(ISOLATED_VENV)/bin/pip install -q --no-build-isolation -e . -e plugins/$(ISOLATED_PLUGIN) $(PIP_FILTER)
+	@# proof of isolation: one poel entry point (the plugin's) and none of the heavy engines
+	@$(ISOLATED_VENV)/bin/python -c "import importlib.util as u, sys; from importlib import metadata as m; \
+	  eps = sorted(e.name for e in m.entry_points(group='poel')); \
+	  heavy = [n for n in ('torch', 'pybullet', 'mujoco') if u.find_spec(n)]; \
+	  sys.exit(f'not isolated: poel plugins {eps}, installed {heavy}' if len(eps) != 1 or heavy else 0)"
+	$(ISOLATED_VENV)/bin/python -m pytest -q plugins/$(ISOLATED_PLUGIN)/tests
 
 test-slow: install
 	$(BIN)/pytest -q -m slow
