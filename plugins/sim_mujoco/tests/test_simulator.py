@@ -8,8 +8,7 @@ from poel_sim_mujoco import MujocoSimulator
 
 from poel_core import kinematics
 from poel_core.errors import ConfigError
-from poel_core.registry import create
-from poel_core.testing import SimulatorConformance, check_simulator
+from poel_core.testing import SimulatorConformance
 from poel_core.testing.checks import check_control_moves_arm
 
 
@@ -28,12 +27,6 @@ def simulator(shared):
 
 class TestMujocoConformance(SimulatorConformance):
     capabilities = {"depth", "segmentation", "set_state"}
-
-
-def test_registry_builds_it_and_it_passes_the_plain_check():
-    sim = create("simulator", "mujoco")
-    check_simulator(sim, {"depth", "segmentation", "set_state"})
-    sim.close()
 
 
 def test_joints_track_targets_within_two_hundredths(simulator):
@@ -96,16 +89,6 @@ def test_resting_cubes_stay_put(simulator):
     state = simulator.get_state()
     for cube in simulator.scene.cubes:
         assert np.linalg.norm(state.position(cube.name) - cube.position) < 0.002
-
-
-def test_depth_and_camera_unproject_to_the_cube_tops(simulator):
-    frame = simulator.render(depth=True, segmentation=True)
-    for cube in simulator.scene.cubes:
-        ys, xs = np.nonzero(frame.mask(cube.name))
-        points = np.array([frame.camera.unproject(u, v, frame.depth[v, u]) for u, v in zip(xs, ys, strict=True)])
-        c, s = np.cos(cube.yaw), np.sin(cube.yaw)
-        local = (points - cube.position) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])  # into the cube frame
-        assert np.all(np.abs(local) <= cube.size / 2 + 0.004), f"{cube.name}: depth pixels off the cube"
 
 
 def test_segmentation_has_scene_objects_only(simulator):

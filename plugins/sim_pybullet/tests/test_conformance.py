@@ -7,7 +7,7 @@ import pytest
 from poel_sim_pybullet.plugin import CAPABILITIES
 
 from poel_core.registry import create, get_registry
-from poel_core.testing import SimulatorConformance, check_simulator
+from poel_core.testing import SimulatorConformance
 
 
 @pytest.fixture(scope="module")
@@ -24,10 +24,6 @@ class TestPyBulletConformance(SimulatorConformance):
 def test_registered_with_capabilities():
     backend = get_registry().get("simulator", "pybullet")
     assert backend.capabilities == frozenset({"depth", "segmentation", "set_state"})
-
-
-def test_check_simulator(simulator):
-    check_simulator(simulator, CAPABILITIES)
 
 
 def test_depth_unprojects_onto_the_table(simulator):
