@@ -91,6 +91,18 @@ def test_trim_drops_later_events_and_a_torn_record(tmp_path):
     assert sorted({s for s, _ in tb.event_steps(tmp_path)}) == [1, 2, 3]
 
 
+def test_a_trim_killed_before_its_rename_does_not_block_the_next_one(tmp_path):
+    log = tb.TensorBoardLog(tmp_path)
+    for step in range(1, 6):
+        log.scalars(step, {"loss": float(step)})
+    log.close()
+    path = next(tmp_path.glob("events.out.tfevents.*"))
+    shutil.copy(path, path.with_name(path.name + tb._TMP))  # what a SIGKILL inside a trim leaves
+    assert tb.trim_after(tmp_path, 2) == 3
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]
+    assert [e.step for e in _accumulator(tmp_path).Scalars("loss")] == [1, 2]
+
+
 def test_a_writer_started_in_the_same_second_keeps_the_earlier_file(tmp_path):
     for step in (1, 2):  # as a resume right after a stop: tensorboardX alone would reuse the name and empty it
         log = tb.TensorBoardLog(tmp_path)

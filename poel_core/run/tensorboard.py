@@ -128,6 +128,10 @@ def _records(data: bytes) -> Iterator[bytes]:
         pos = end
 
 
+#: Suffix of a file being trimmed; one left by a kill during a trim is removed by the next trim.
+_TMP = ".trim-tmp"
+
+
 def trim_after(directory: Path, step: int) -> int:
     """Drop every event with a step after ``step`` from the event files in ``directory``; returns how many.
 
@@ -141,8 +145,10 @@ def trim_after(directory: Path, step: int) -> int:
     from tensorboardX.record_writer import RecordWriter
 
     dropped = 0
-    for path in sorted(directory.glob("events.out.tfevents.*")):
-        kept, n_events = [], 0
+    for left in directory.glob(f"events.out.tfevents.*{_TMP}"):  # a trim killed before its rename
+        left.unlink()
+    for path in sorted(p for p in directory.glob("events.out.tfevents.*") if not p.name.endswith(_TMP)):
+        kept, n_events, cut = [], 0, 0
         for rec in _records(path.read_bytes()):
             event = Event.FromString(rec)
             if event.HasField("file_version"):
@@ -151,11 +157,12 @@ def trim_after(directory: Path, step: int) -> int:
                 kept.append(rec)
                 n_events += 1
             else:
-                dropped += 1
+                cut += 1
+        dropped += cut
         if not n_events:
             path.unlink()
             continue
-        tmp = path.with_name(path.name + ".tmp")
+        tmp = path.with_name(path.name + _TMP)
         writer = RecordWriter(str(tmp))
         for rec in kept:
             writer.write(rec)
