@@ -7,8 +7,8 @@ is the slow part) and reset by each test that uses it.
 
 A test that needs an optional part of the protocol asks for it with the
 ``needs`` mark; a candidate that does not claim it is skipped with the
-reason, as in the single-backend kit. Every check pushes states with
-``set_state``, so that capability is always needed.
+reason, as in the single-backend kit. The checks that take ``sim`` or
+``pair`` push states with ``set_state``, so they always need that one.
 """
 
 from __future__ import annotations
