@@ -45,8 +45,8 @@ def test_purpose_with_given_objects(capsys):
     assert json.loads(capsys.readouterr().out)["relevant"] == ["yellow_ball"]
 
 
-def test_purpose_no_match_exit_1(capsys):
-    assert main(["purpose", "learn to juggle", "--json"]) == 1
+def test_purpose_no_match_exit_2(capsys):
+    assert main(["purpose", "learn to juggle", "--json"]) == 2  # bad input: exit 2, the README says so
     assert json.loads(capsys.readouterr().out)["matched"] is False
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -266,7 +267,10 @@ def _purpose(args: argparse.Namespace) -> int:
         print(f"interpreter: {result.interpreter}" + (f" ({result.model})" if result.model else ""))
         print(f"relevant:    {', '.join(result.relevant) or '-'}  [{status}]")
         print(f"rationale:   {result.rationale}")
-    return 0 if result.matched else 1
+    if not result.matched:  # the interpretation is printed above; the exit code is that of any bad input
+        print("error: the purpose selects no object of the scene (rephrase it to name one of them)", file=sys.stderr)
+        return 2
+    return 0
 
 
 # ---------------------------------------------------------------- goals
