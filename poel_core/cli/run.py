@@ -12,7 +12,8 @@ from . import output
 def commands() -> list[Command]:
     return [
         Command("run", "train an agent (or continue a run with --resume)", _run_args, _run, "core"),
-        Command("eval", "evaluate a run's latest checkpoint on the 24 goals", _eval_args, _eval, "core"),
+        Command("eval", "evaluate a run's latest checkpoint (or an agent file) on the 24 goals", _eval_args, _eval,
+                "core"),
         Command("config show", "print an agent preset as key=value lines", _show_args, _show, "core"),
     ]
 
@@ -69,7 +70,8 @@ def _print_eval(result: dict) -> None:
 
 
 def _eval_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", help="a run directory written by 'poel run'")
+    p.add_argument("run_dir", help="a run directory written by 'poel run', or an agent file (.safetensors) "
+                   "written by 'poel export-agent'")
     p.add_argument("--set", action="append", default=[], metavar="sim.KEY=VALUE",
                    help="change a simulator option of the run (run.json's are used otherwise; repeatable)")
     p.add_argument("--episodes", type=int, default=1, help="episodes per goal (default: 1)")
