@@ -45,7 +45,11 @@ def test_export_copies_only_results(live, tmp_path):
     out = tmp_path / "out" / "poel-blue-s0"
     evals = {str(p.relative_to(live)) for p in (live / "eval").glob("step_*.json")}
     assert len(evals) >= 3  # steps 40, 80, 120, 160
-    assert _files(out) == {"run.json", "purpose.json", "complete.json", "metrics.jsonl"} | evals
+    steps = sorted((live / "media").glob("step_*"))
+    assert len(steps) >= 2  # every evaluation writes its media; only the newest travels with the results
+    media = {str(p.relative_to(live)) for p in steps[-1].iterdir()}
+    assert any(m.endswith(".png") for m in media)
+    assert _files(out) == {"run.json", "purpose.json", "complete.json", "metrics.jsonl"} | evals | media
     assert (live / "replay").is_dir() and (live / "checkpoints").is_dir() and (live / "tb").is_dir()
     assert info["last_eval"] == 160 and info["evals"] == len(evals)
     assert (out / "run.json").read_text() == (live / "run.json").read_text()

@@ -11,6 +11,8 @@ the live run:
     complete.json       the run's completion record, when it has one (copied)
     eval/step_*.json    every evaluation (copied)
     metrics.jsonl       the training log, downsampled to at most ``max_rows`` rows
+    media/step_*/       the newest evaluation's goal images, final frames and episode GIFs
+                        (a few hundred kB), so ``poel report`` shows them from the export
 
 Never replay, checkpoints or TensorBoard files. Downsampling keeps the first
 and last row and every row the whole-run focus metrics are computed from (a
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -92,6 +95,7 @@ def export_run(src: str | Path, dest: str | Path, max_rows: int = MAX_ROWS) -> d
     for stale in (dest / "eval").glob("step_*.json") if (dest / "eval").exists() else []:
         if stale.name not in names:
             stale.unlink()
+    written += _export_media(src, dest)
     rows = read(src / "metrics.jsonl")
     kept = downsample_rows(rows, max_rows)
     _write_text(dest / "metrics.jsonl", "".join(json.dumps(r) + "\n" for r in kept))
@@ -99,6 +103,23 @@ def export_run(src: str | Path, dest: str | Path, max_rows: int = MAX_ROWS) -> d
     last = max((int(f.stem.split("_")[1]) for f in evals), default=None)
     return {"run": str(src), "to": str(dest), "evals": len(evals), "last_eval": last,
             "metrics_rows": len(rows), "metrics_kept": len(kept), "files": [str(w) for w in written]}
+
+
+def _export_media(src: Path, dest: Path) -> list[Path]:
+    """Copy the newest ``media/step_*`` folder of ``src`` (replacing any older one in ``dest``)."""
+    steps = sorted(p for p in (src / "media").glob("step_*") if p.is_dir()) if (src / "media").is_dir() else []
+    for stale in (dest / "media").glob("step_*") if (dest / "media").is_dir() else []:
+        if not steps or stale.name != steps[-1].name:
+            shutil.rmtree(stale)
+    if not steps:
+        return []
+    target = dest / "media" / steps[-1].name
+    tmp = target.with_name(target.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(steps[-1], tmp)
+    shutil.rmtree(target, ignore_errors=True)
+    os.replace(tmp, target)
+    return [target / f.name for f in sorted(target.iterdir())]
 
 
 def export_runs(paths: Iterable[str | Path], to: str | Path, max_rows: int = MAX_ROWS) -> list[dict[str, Any]]:
