@@ -88,21 +88,49 @@ def test_run_takes_the_interpreter_options(ollama, tmp_path, monkeypatch, capsys
 
 
 def test_bench_interpreter(ollama, threads, capsys):
-    code = main(["bench", "interpreter", "--json", "--server", ollama.url, "--api", "ollama",
-                 "--threads", str(threads)])
+    """Two purposes of each kind; the Ollama stand-in answers with the colour words it finds, so its score is known."""
+    code = main(["bench", "interpreter", "--json", "--per-kind", "2", "--set", f"interpreter.server={ollama.url}",
+                 "--set", "interpreter.api=ollama", "--threads", str(threads)])
     rows = json.loads(capsys.readouterr().out)
-    assert code == 0 and [r["kind"] for r in rows] == ["local", "ollama"]
+    assert code == 0 and [r["kind"] for r in rows] == ["rule", "local", "ollama"]
     for row in rows:
         assert "error" not in row, row
-        assert row["interpretations"] == 5 and row["well_formed"] == 5
+        assert row["interpretations"] == 6 and row["well_formed"] == 6
+        assert set(row["accuracy"]) == {"all", "rule", "paraphrase", "multi"}
         assert 0 < row["load_s"] and 0 < row["min_s"] <= row["median_s"] <= row["max_s"]
-        assert row["attempts"] >= 5 and row["retries"] == row["attempts"] - 5
-    assert rows[0]["model"].startswith("SmolLM2") and rows[0]["completion_tokens_per_s"] > 0
-    assert rows[1]["model"] == "llava:7b-v1.5-q4_0" and rows[1]["takes_images"] is True
+        assert row["attempts"] >= 6 and row["retries"] == row["attempts"] - 6
+        assert len(row["wrong"]) == 6 - round(row["accuracy"]["all"] * 6)
+    assert rows[0]["correct"] == {"rule": "2/2", "paraphrase": "2/2", "multi": "2/2"}
+    # "crimson brick" and "navy cube" name no colour word the stand-in looks for
+    assert rows[2]["correct"] == {"rule": "2/2", "paraphrase": "0/2", "multi": "2/2"}
+    assert {w["purpose"] for w in rows[2]["wrong"]} == {"get good at handling the crimson brick",
+                                                         "I want the robot to practise with the navy cube"}
+    assert "small stand-in" in rows[1]["backend"] and rows[1]["model"].startswith("SmolLM2")
+    assert rows[1]["completion_tokens_per_s"] > 0
+    assert rows[2]["model"] == "llava:7b-v1.5-q4_0" and rows[2]["takes_images"] is True
+
+
+def test_bench_purpose_set_and_rule_scores():
+    """At least 40 purposes, every kind well represented, expected names from the scene; the rule row on all of them."""
+    from poel_llm_llava.bench import measure
+    from poel_llm_llava.benchset import CASES, KINDS
+
+    from poel_core.registry import create
+    from poel_core.scene import DEFAULT_SCENE
+
+    names = {o.name for o in DEFAULT_SCENE.objects}
+    assert len(CASES) >= 40 and len({c.purpose for c in CASES}) == len(CASES)
+    assert all(sum(c.kind == k for c in CASES) >= 13 for k in KINDS)
+    assert all(c.expected and set(c.expected) <= names for c in CASES)
+    row = measure("rule", lambda: create("interpreter", "rule"), CASES)
+    assert row["accuracy"]["rule"] == 1.0 and row["accuracy"]["multi"] == 1.0
+    # keyword rules cannot read "coloured like the sky": the paraphrases are where a language model must help
+    assert 0.5 < row["accuracy"]["paraphrase"] < 1.0
+    assert {w["kind"] for w in row["wrong"]} == {"paraphrase"}
 
 
 def test_bench_reports_a_broken_backend(capsys):
-    code = main(["bench", "interpreter", "--no-smollm2", "--server", "http://127.0.0.1:9", "--api", "openai",
-                 "--option", "timeout=3"])
+    code = main(["bench", "interpreter", "--no-smollm2", "--no-rule", "--set", "interpreter.server=http://127.0.0.1:9",
+                 "--set", "interpreter.api=openai", "--option", "timeout=3"])
     out = capsys.readouterr().out
     assert code == 1 and "error: cannot reach the OpenAI-compatible server" in out
