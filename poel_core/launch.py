@@ -3,9 +3,12 @@
 ``poel run`` and every task of ``poel experiment`` call :func:`launch`, so a
 run started by hand and a run of a grid are the same thing: the purpose is
 interpreted once (detector on the first frame, then the interpreter), the
-relevant and detected objects go into the config (so ``--resume`` refuses a
-run whose purpose would now mean something else), and ``purpose.json`` in
-the run directory records what was detected, selected and why.
+relevant and detected objects go into the config, and ``purpose.json`` in
+the run directory records what was detected, selected and why. A
+``--resume`` with another purpose interprets it on the scene and switches
+the rewards' objects and the episode starts from the resumed step on;
+``purpose.json`` keeps every purpose with that step
+(:mod:`poel_core.purpose_run`). Every other config change is still refused.
 """
 
 from __future__ import annotations
@@ -17,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
-from .hookspecs import hookimpl
 from .methods import FocusMetrics, InitialPositions, get_method, resolve
 from .options import BackendOptions, resolve_all, set_only, split
+from .purpose_run import PurposeFile, PurposeLabels
 from .scene import DEFAULT_SCENE
 
 
@@ -63,17 +66,6 @@ class LaunchSpec:
             except (OSError, ValueError):
                 saved = None  # the run loop reports a broken run.json
         return resolve_all(sets, self.backends(), saved=saved)
-
-
-class _SavePurpose:
-    """Writes ``purpose.json`` once the run directory exists."""
-
-    def __init__(self, record: dict[str, Any]) -> None:
-        self.record = record
-
-    @hookimpl
-    def poel_run_start(self, rundir: Any) -> None:
-        rundir.write_json("purpose.json", self.record)
 
 
 def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any, options: BackendOptions) -> dict[str, Any]:
@@ -129,7 +121,7 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
         detected = [d["label"] for d in record["detections"]]
         if record["interpretation"] is not None:
             relevant = list(record["interpretation"]["relevant"])
-        callbacks.append(_SavePurpose(record))
+        callbacks += [PurposeFile(record, log), PurposeLabels([n for n in relevant if n in cubes])]
         cfg = copy.deepcopy(cfg)
         cfg.setdefault("method", {"name": spec.method or "custom"})
         cfg["method"].update({"purpose": record["purpose"], "detector": spec.detector,

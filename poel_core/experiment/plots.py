@@ -62,11 +62,21 @@ def panels(groups: dict[str, list[dict[str, Any]]]) -> tuple[list[str], dict[tup
     return purposes, lines
 
 
+def purpose_changes(groups: dict[str, list[dict[str, Any]]]) -> dict[str, list[int]]:
+    """Per group, the env steps at which one of its runs changed purpose (from each run's ``purpose.json``)."""
+    from ..purpose_run import changes
+
+    marks = {label: sorted({c["step"] for r in runs for c in changes(r["path"])}) for label, runs in groups.items()}
+    return {label: steps for label, steps in marks.items() if steps}
+
+
 def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
     """The paper's Figure 2: success vs env steps, mean and standard error over seeds (layout: :func:`panels`).
 
     Solid and dashed lines of one method share its colour, so a purpose's
     gain on its cube and its cost on the other cube read off the same panel.
+    A purpose changed during a run (``poel run --resume --purpose ...``) is
+    a dotted vertical line in the method's colour at the step it took effect.
     """
     import matplotlib
 
@@ -85,6 +95,7 @@ def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
     fig, axes = plt.subplots(len(purposes), len(columns), figsize=(3.3 * len(columns), 2.9 * len(purposes) + 0.6),
                              sharex=True, sharey=True, squeeze=False)
     drawn: set[str] = set()
+    marks = purpose_changes(groups)
     for row, purpose in enumerate(purposes):
         others = [c for c in colours if c != purpose]
         for col, category in enumerate(columns):
@@ -95,6 +106,9 @@ def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
             title = TITLES[category]
             if category != "posture":
                 title += f": {purpose} cube" + (f" (dashed: {', '.join(others)})" if others else "")
+            for label, steps in marks.items():
+                for step in steps:
+                    ax.axvline(step, color=method_colour[label], ls=":", lw=1.2)
             ax.set_title(title, fontsize=9)
             ax.set_ylim(-0.05, 1.05)
             ax.grid(alpha=0.3)
@@ -105,6 +119,8 @@ def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
                for label in groups if label in drawn]
     handles += [Line2D([], [], color="0.3", ls="-", label=solid),
                 Line2D([], [], color="0.3", ls="--", label="other cube")]
+    if marks:
+        handles.append(Line2D([], [], color="0.3", ls=":", label="purpose changed"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 6), frameon=False, fontsize=8)
     fig.tight_layout(rect=(0, 0.1 if len(purposes) == 1 else 0.06, 1, 1))
     out = Path(out)

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..agent import EnvSpec, EpisodePlan
 from ..errors import ConfigError, PoelError
+from ..purpose_run import PURPOSE_KEYS
 from ..registry import RunHooks
 from ..reward import RewardContext
 from . import agentfile, checkpoint, metrics
@@ -190,7 +191,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
     if any(opts.options.values()):  # a run without backend options keeps the run.json it always had
         meta["options"] = {k: dict(v) for k, v in opts.options.items() if v}
     # a missing or different run to resume fails before any work
-    resumed = rd.prepare(meta, True) if opts.resume else False
+    # ... except the purpose, which a resume may change (it takes effect from the resumed step on)
+    resumed = rd.prepare(meta, True, may_change=PURPOSE_KEYS) if opts.resume else False
     # env and agent first: a config the agent refuses fails before a new run directory is written
     env = make_env(opts.sim, cfg, opts.options.get("sim"))
     try:
@@ -420,5 +422,4 @@ def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[An
     if found is None:
         raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
     path, step, state = found
-    # a checkpoint that does not fit the run's agent is a one-line error, as on --resume
-    return meta, path.name, step, lambda agent: checkpoint.restore(path, state, agent.load_state_dict, lambda s: None)
+    return meta, path.name, step, lambda agent: agent.load_state_dict(state["agent"])
