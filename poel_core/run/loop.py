@@ -422,4 +422,5 @@ def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[An
     if found is None:
         raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
     path, step, state = found
-    return meta, path.name, step, lambda agent: agent.load_state_dict(state["agent"])
+    # a checkpoint that does not fit the run's agent is a one-line error, as on --resume
+    return meta, path.name, step, lambda agent: checkpoint.restore(path, state, agent.load_state_dict, lambda s: None)
