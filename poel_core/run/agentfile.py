@@ -13,6 +13,7 @@ the agent again needs::
     seed      the run's seed
     step      env step of the checkpoint it came from
     config    the run's full configuration (JSON)
+    options   the run's backend options, e.g. the simulator's (JSON; ``{}`` when it had none)
     tree      the nested structure of the networks (JSON, tensors by key)
     sha256    SHA-256 of the tensors' bytes, so a damaged file is an error
     source    the run directory and checkpoint it was exported from
@@ -56,6 +57,7 @@ class AgentFile:
     seed: int
     step: int
     config: dict[str, Any]
+    options: dict[str, Any]
     networks: dict[str, Any]
     source: str
     evaluation: dict[str, Any] | None
@@ -105,7 +107,8 @@ def export(run_dir: str | os.PathLike, out: str | os.PathLike, device: str = "cp
         raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
     ckpt, step, state = found
     cfg = meta["config"]
-    env = make_env(meta["sim"], cfg)
+    options = dict(meta.get("options") or {})
+    env = make_env(meta["sim"], cfg, options.get("sim"))
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
     finally:
@@ -119,7 +122,8 @@ def export(run_dir: str | os.PathLike, out: str | os.PathLike, device: str = "cp
     evaluation = rd.evals / f"step_{step:010d}.json"
     header = {
         "format": FORMAT, "agent": str(meta["agent"]), "sim": str(meta["sim"]), "seed": str(int(meta["seed"])),
-        "step": str(step), "config": json.dumps(cfg, sort_keys=True), "tree": json.dumps(tree),
+        "step": str(step), "config": json.dumps(cfg, sort_keys=True),
+        "options": json.dumps(options, sort_keys=True), "tree": json.dumps(tree),
         "sha256": _digest(arrays), "source": f"{rd.path}/{ckpt.name}",
         "evaluation": evaluation.read_text() if evaluation.exists() else "",
     }
@@ -157,7 +161,8 @@ def read(path: str | os.PathLike) -> AgentFile:
         networks = checkpoint.unpack(json.loads(header["tree"]), arrays)
         evaluation = json.loads(header["evaluation"]) if header.get("evaluation") else None
         return AgentFile(path=path, agent=header["agent"], sim=header["sim"], seed=int(header["seed"]),
-                         step=int(header["step"]), config=json.loads(header["config"]), networks=networks,
+                         step=int(header["step"]), config=json.loads(header["config"]),
+                         options=json.loads(header.get("options") or "{}"), networks=networks,
                          source=header.get("source", ""), evaluation=evaluation)
     except (KeyError, ValueError, TypeError) as exc:
         raise AgentFileError(f"{path}: the header is incomplete or malformed ({exc})",

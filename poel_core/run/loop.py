@@ -414,7 +414,8 @@ def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[An
     """A run directory's latest checkpoint, or an agent file: (run meta, name, env step, load into an agent)."""
     if agentfile.is_agent_file(source):
         shipped = agentfile.read(source)
-        meta = {"sim": shipped.sim, "agent": shipped.agent, "seed": shipped.seed, "config": shipped.config}
+        meta = {"sim": shipped.sim, "agent": shipped.agent, "seed": shipped.seed, "config": shipped.config,
+                "options": shipped.options}
         return meta, shipped.path.name, shipped.step, lambda agent: agent.load_network_state(shipped.networks)
     rd = RunDir(source)
     meta = rd.read()
