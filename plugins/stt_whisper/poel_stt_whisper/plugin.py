@@ -26,7 +26,8 @@ COMPUTE_TYPES = ("int8", "int8_float32", "float32")
 OPTIONS = (
     Option("model", str, None, "CTranslate2 Whisper model folder, or a size already in the local cache "
                                "(default: the bundled tiny.en; never downloaded)"),
-    Option("mode", str, "scene", "scene: prompt and hotwords from the scene; open: no prompt", MODES),
+    Option("mode", str, "scene", "scene: the scene's objects, verbs and noun phrases as prompt; open: none",
+           MODES),
     Option("cpu_threads", int, 1, "CPU threads of the decoder"),
     Option("beam_size", int, 5, "beam width (1: greedy, faster)"),
     Option("compute_type", str, "int8", "CTranslate2 compute type", COMPUTE_TYPES),

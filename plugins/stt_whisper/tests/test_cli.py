@@ -50,6 +50,11 @@ def test_run_takes_a_spoken_purpose_with_whisper(capsys, say, whisper, tmp_path)
     saved = json.loads((tmp_path / "run" / "purpose.json").read_text())
     assert code == 0, err
     assert saved["source"] == "speech" and set(saved["interpretation"]["relevant"]) == {"red_cube", "blue_cube"}
+    code, _, err = run(capsys, "run", "--sim", "pybullet", "--agent", "random", "--config", "smoke",
+                       "--method", "poel", "--purpose-audio", str(wav), "--speech", "whisper", "--steps", "40",
+                       "--set", f"speech.model={tmp_path / 'nowhere'}", "--logdir", str(tmp_path / "run2"),
+                       "--no-progress")
+    assert code == 2 and "nowhere" in err and "does not exist" in err  # --set speech.model reaches the factory
 
 
 def _files(tmp_path, say):
