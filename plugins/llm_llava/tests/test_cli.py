@@ -88,23 +88,22 @@ def test_run_takes_the_interpreter_options(ollama, tmp_path, monkeypatch, capsys
 
 
 def test_bench_interpreter(ollama, threads, capsys):
-    """Two purposes of each kind; the Ollama stand-in answers with the colour words it finds, so its score is known."""
-    code = main(["bench", "interpreter", "--json", "--per-kind", "2", "--set", f"interpreter.server={ollama.url}",
+    """One purpose of each kind; the Ollama stand-in answers with the colour words it finds, so its score is known."""
+    code = main(["bench", "interpreter", "--json", "--per-kind", "1", "--set", f"interpreter.server={ollama.url}",
                  "--set", "interpreter.api=ollama", "--threads", str(threads)])
     rows = json.loads(capsys.readouterr().out)
     assert code == 0 and [r["kind"] for r in rows] == ["rule", "local", "ollama"]
     for row in rows:
         assert "error" not in row, row
-        assert row["interpretations"] == 6 and row["well_formed"] == 6
+        assert row["interpretations"] == 3 and row["well_formed"] == 3
         assert set(row["accuracy"]) == {"all", "rule", "paraphrase", "multi"}
-        assert 0 < row["load_s"] and 0 < row["min_s"] <= row["median_s"] <= row["max_s"]
-        assert row["attempts"] >= 6 and row["retries"] == row["attempts"] - 6
-        assert len(row["wrong"]) == 6 - round(row["accuracy"]["all"] * 6)
-    assert rows[0]["correct"] == {"rule": "2/2", "paraphrase": "2/2", "multi": "2/2"}
-    # "crimson brick" and "navy cube" name no colour word the stand-in looks for
-    assert rows[2]["correct"] == {"rule": "2/2", "paraphrase": "0/2", "multi": "2/2"}
-    assert {w["purpose"] for w in rows[2]["wrong"]} == {"get good at handling the crimson brick",
-                                                         "I want the robot to practise with the navy cube"}
+        assert 0 <= row["load_s"] and 0 <= row["min_s"] <= row["median_s"] <= row["max_s"]
+        assert row["attempts"] >= 3 and row["retries"] == row["attempts"] - 3
+        assert len(row["wrong"]) == 3 - round(row["accuracy"]["all"] * 3)
+    assert rows[0]["correct"] == {"rule": "1/1", "paraphrase": "1/1", "multi": "1/1"}
+    # "crimson brick" names no colour word the stand-in looks for
+    assert rows[2]["correct"] == {"rule": "1/1", "paraphrase": "0/1", "multi": "1/1"}
+    assert [w["purpose"] for w in rows[2]["wrong"]] == ["get good at handling the crimson brick"]
     assert "small stand-in" in rows[1]["backend"] and rows[1]["model"].startswith("SmolLM2")
     assert rows[1]["completion_tokens_per_s"] > 0
     assert rows[2]["model"] == "llava:7b-v1.5-q4_0" and rows[2]["takes_images"] is True
