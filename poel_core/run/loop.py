@@ -205,9 +205,6 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         env.close()
         raise
     names = spec.object_names
-    for cb in opts.callbacks:  # e.g. save the purpose interpretation beside run.json
-        if hasattr(cb, "on_start"):
-            cb.on_start(rd)
     run_cfg, env_cfg, rep_cfg = cfg["run"], cfg["env"], cfg["replay"]
     replay = Replay(rd.replay, rep_cfg["capacity"], rep_cfg["on_disk"])
     rng = np.random.default_rng(opts.seed)
