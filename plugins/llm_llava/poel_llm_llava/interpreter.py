@@ -141,8 +141,8 @@ class LlavaInterpreter:
         problems = "; ".join(f"attempt {i + 1}: {p}" for i, p in enumerate(self.last.problems))
         summary = f"{model} gave no valid answer in {len(failed)} attempts ({problems})"
         if self.settings.on_failure == "error":
-            raise PoelError(summary, "raise --option max_tokens=N, use a stronger model, "
-                                     "or let another interpreter answer with --option on_failure=fallback")
+            raise PoelError(summary, "raise --set interpreter.max_tokens=N, use a stronger model, "
+                                     "or let another interpreter answer with --set interpreter.on_failure=fallback")
         log.warning("%s; the %r interpreter answers instead", summary, self.settings.fallback)
         from poel_core.registry import get_registry
 
@@ -159,7 +159,7 @@ class LlavaInterpreter:
     def _check_fallback(self) -> None:
         """An unknown fallback name fails at construction, not in the middle of a run."""
         if self.settings.fallback == self.name:
-            raise ConfigError("the llava interpreter cannot fall back to itself", "use --option fallback=rule")
+            raise ConfigError("the llava interpreter cannot fall back to itself", "use --set interpreter.fallback=rule")
         from poel_core.registry import get_registry
 
         get_registry().get("interpreter", self.settings.fallback)

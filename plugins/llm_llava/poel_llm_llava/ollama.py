@@ -66,7 +66,7 @@ class OllamaChat:
         message = out.get("message")
         if not isinstance(message, dict):
             raise PoelError(f"{WHAT} at {self.base} answered without a message: {str(out)[:200]}",
-                            "check that --api ollama matches the server")
+                            "check that --set interpreter.api=ollama matches the server")
         return ChatReply(
             text=message.get("content") or "",
             model=out.get("model") or self.model_name,

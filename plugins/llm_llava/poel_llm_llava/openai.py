@@ -57,10 +57,12 @@ class OpenAIChat:
     def _first_model(self) -> str:
         """The served model's id, from ``/v1/models`` (also the check that the server is up)."""
         out = request_json(f"{self.base}/models", what=WHAT, timeout=self.timeout, headers=self.headers,
-                           hint="start the server (llama.cpp server, llamafile, vLLM) or check --server")
+                           hint="start the server (llama.cpp server, llamafile, vLLM) "
+                                "or check --set interpreter.server=URL")
         models = [m.get("id") for m in out.get("data") or [] if isinstance(m, dict) and m.get("id")]
         if not models:
-            raise PoelError(f"{WHAT} at {self.base} lists no models", "pass the model name with --model NAME")
+            raise PoelError(f"{WHAT} at {self.base} lists no models",
+                            "pass the model name with --set interpreter.model=NAME")
         return str(models[0])
 
     def chat(self, messages: Sequence[Message], schema: dict[str, Any], image_png: str | None) -> ChatReply:
@@ -88,7 +90,7 @@ class OpenAIChat:
             text = choice["message"].get("content") or ""
         except (KeyError, IndexError, TypeError, AttributeError):
             raise PoelError(f"{WHAT} at {self.base} answered without choices: {str(out)[:200]}",
-                            "check that --api openai matches the server") from None
+                            "check that --set interpreter.api=openai matches the server") from None
         usage = out.get("usage") or {}
         return ChatReply(
             text=text,
@@ -107,7 +109,7 @@ class OpenAIChat:
         payload = {"model": self.model_name, "messages": chat, "response_format": fmt, **self.sampling}
         return request_json(f"{self.base}/chat/completions", payload, what=WHAT, timeout=self.timeout,
                             headers=self.headers,
-                            hint="if the model cannot take images, pass --option vision=false" if with_image
+                            hint="if the model cannot take images, pass --set interpreter.vision=false" if with_image
                             else "check the server's log")
 
     def close(self) -> None:

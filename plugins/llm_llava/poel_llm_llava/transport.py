@@ -56,7 +56,7 @@ def request_json(
         if isinstance(exc.reason, TimeoutError):
             raise _timeout(what, url, timeout) from None
         raise PoelError(f"cannot reach {what} at {url}: {exc.reason}",
-                        hint or "start the server, or check the --server URL") from None
+                        hint or "start the server, or check the --set interpreter.server=URL") from None
     except (ConnectionError, http.client.HTTPException) as exc:
         raise PoelError(f"{what} at {url} dropped the connection: {exc}",
                         hint or "check that the server is running and healthy") from None
@@ -64,16 +64,17 @@ def request_json(
         decoded = json.loads(body)
     except (json.JSONDecodeError, UnicodeDecodeError):
         raise PoelError(f"{what} at {url} did not answer with JSON: {body[:200]!r}",
-                        "check that --server points at the model server and --api matches it") from None
+                        "check that --set interpreter.server points at the model server "
+                        "and interpreter.api matches it") from None
     if not isinstance(decoded, dict):
         raise PoelError(f"{what} at {url} answered a JSON {type(decoded).__name__}, not an object",
-                        "check that --api matches the server")
+                        "check that --set interpreter.api matches the server")
     return decoded
 
 
 def _timeout(what: str, url: str, timeout: float) -> PoelError:
     return PoelError(f"{what} at {url} did not answer within {timeout:g} s",
-                     "raise the limit with --option timeout=SECONDS, or check that the server is not stuck")
+                     "raise the limit with --set interpreter.timeout=SECONDS, or check that the server is not stuck")
 
 
 def _error_detail(body: bytes) -> str:
