@@ -70,4 +70,15 @@ class PurposeHead(ObjectHead):
     def train_step(self, batch: Mapping[str, Any], context: RewardContext | None = None) -> dict[str, float]:
         loss, stats = self.loss(batch)
         norm = self.optimise(loss)
-        return {f"{self.name}/loss": loss.item(), f"{self.name}/grad_norm": norm, **stats}
+        return {f"{self.name}/loss": loss.item(), f"{self.name}/grad_norm": norm, **stats,
+                **self.per_object(batch, context)}
+
+    def per_object(self, batch: Mapping[str, Any], context: RewardContext | None) -> dict[str, float]:
+        """Each object's label rate in the batch, ``<name>/positive_rate/<object>``: what a purpose change
+        switches between (the heads learn every object's column; the purpose picks which are rewarded)."""
+        names = list(context.object_names) if context is not None and context.object_names else []
+        y = self.targets(batch)  # (B, T, N)
+        if len(names) != y.shape[-1]:
+            return {}
+        rates = y.reshape(-1, y.shape[-1]).mean(0)
+        return {f"{self.name}/positive_rate/{n}": float(r) for n, r in zip(names, rates, strict=True)}

@@ -159,3 +159,14 @@ class TestEnvChangeConformance(RewardConformance):
     @pytest.fixture
     def reward_term(self):
         return EnvChange(**REWARD_DIMS)
+
+
+def test_train_step_logs_each_objects_label_rate():
+    data = batch(64, 2)
+    data["ee_position"][:] = data["object_positions"][:, :, 1]  # the gripper on the green cube everywhere
+    stats = PurposeHead("purpose_proximity", feature_dim=12).train_step(data, ctx("blue_cube"))
+    assert stats["purpose_proximity/positive_rate/green_cube"] == 1.0
+    rates = [stats[f"purpose_proximity/positive_rate/{n}"] for n in NAMES]
+    assert stats["purpose_proximity/positive_rate"] == pytest.approx(np.mean(rates), abs=1e-6)
+    assert "purpose_proximity/positive_rate/red_cube" not in PurposeHead("purpose_proximity", feature_dim=12) \
+        .train_step(data, RewardContext())  # no object names: no per-object keys
