@@ -15,7 +15,8 @@ def test_purpose_in_process(smollm2, threads, capsys):
     out = json.loads(capsys.readouterr().out)
     assert code == (0 if out["matched"] else 1)
     assert out["interpreter"] == "llava" and out["model"] == smollm2.name
-    assert set(out["relevant"]) <= OBJECT_NAMES and json.loads(out["raw"])["rationale"] == out["rationale"]
+    raw = json.loads(out["raw"])["rationale"]  # the interpreter keeps it with its whitespace collapsed
+    assert set(out["relevant"]) <= OBJECT_NAMES and " ".join(raw.split()) == out["rationale"]
 
 
 def test_purpose_through_ollama_options(ollama, capsys):
