@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import io
+import itertools
 import json
 import re
 import shutil
@@ -103,7 +104,8 @@ def test_a_trim_killed_before_its_rename_does_not_block_the_next_one(tmp_path):
     assert [e.step for e in _accumulator(tmp_path).Scalars("loss")] == [1, 2]
 
 
-def test_a_writer_started_in_the_same_second_keeps_the_earlier_file(tmp_path):
+def test_a_writer_started_in_the_same_second_keeps_the_earlier_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(tb, "_writers", itertools.count(9))  # writer 9 then 10: a plain counter sorts "10" first
     for step in (1, 2):  # as a resume right after a stop: tensorboardX alone would reuse the name and empty it
         log = tb.TensorBoardLog(tmp_path)
         log.scalars(step, {"x": float(step)})

@@ -20,6 +20,7 @@ import math
 import os
 import struct
 import sys
+import time
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -61,7 +62,8 @@ class TensorBoardLog:
         self.directory = directory
         # tensorboardX names the file by the second and opens it with "wb": a writer started within the same
         # second as an earlier one (a quick resume) would empty that file, so the name also carries pid and count
-        suffix = f".{os.getpid()}.{next(_writers)}"
+        # (a nanosecond clock first, zero-padded, so the files also sort in the order they were written)
+        suffix = f".{time.time_ns():020d}.{os.getpid()}.{next(_writers)}"
         self.writer = SummaryWriter(logdir=str(directory), flush_secs=30, filename_suffix=suffix)
 
     def scalars(self, step: int, values: Mapping[str, float]) -> None:

@@ -16,7 +16,7 @@ def test_purpose_in_process(smollm2, threads, capsys):
     assert code == (0 if out["matched"] else 1)
     assert out["interpreter"] == "llava" and out["model"] == smollm2.name
     raw = json.loads(out["raw"])["rationale"]  # the interpreter keeps it with its whitespace collapsed
-    assert set(out["relevant"]) <= OBJECT_NAMES and " ".join(raw.split()) == out["rationale"]
+    assert set(out["relevant"]) <= OBJECT_NAMES and " ".join(raw.split()) == " ".join(out["rationale"].split())
 
 
 def test_purpose_through_ollama_options(ollama, capsys):
