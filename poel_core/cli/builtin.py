@@ -89,6 +89,8 @@ def _demo(args: argparse.Namespace) -> int:
     if not args.no_trained:
         print(f"({args.steps} env steps show the pipeline, not learning: the trained agent's table is part 1, "
               f"in {args.trained_dir})")
+    print("the reproduction of the paper at 100,000 steps, POEL against LEXA, with the measured reasons: "
+          "docs/results.md")
     return 0
 
 
