@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -91,7 +92,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
 
     from poel_core import labels
     from poel_core.agent import EnvSpec
-    from poel_core.errors import ConfigError, PoelError
+    from poel_core.errors import ConfigError
     from poel_core.reward import RewardContext
     from poel_core.run import checkpoint
     from poel_core.run.loop import make_agent, make_env
@@ -104,10 +105,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     cfg = meta["config"]
     if cfg["env"]["obs_mode"] != "state":
         raise ConfigError(f"{run} observes {cfg['env']['obs_mode']}", "probe a run with env.obs_mode=state")
-    found = checkpoint.load_latest(run / "checkpoints")
-    if found is None:
-        raise PoelError(f"{run} has no checkpoint", "let the run reach run.checkpoint_every steps")
-    path, step, state = found
+    path, step, state = checkpoint.require_latest(run)
     env = make_env(meta["sim"], cfg)
     try:
         spec = EnvSpec.from_env(env)
@@ -153,7 +151,8 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
             if "purpose_proximity" in agent.terms:
                 fire_l.append(torch.sigmoid(agent.terms["purpose_proximity"].forward(traj["feat"])).numpy() > 0.5)
 
-    out: dict[str, Any] = {"run": str(run), "checkpoint": path.name, "step": step, "method": method.get("name", ""),
+    shown = Path(os.path.relpath(run.resolve())) if run.resolve().is_relative_to(Path.cwd()) else run
+    out: dict[str, Any] = {"run": str(shown), "checkpoint": path.name, "step": step, "method": method.get("name", ""),
                            "relevant": relevant, "windows": windows, "heads": {}, "imagination": {}}
     for name in probs:
         y, p = np.concatenate(labels_seen[name]), np.concatenate(probs[name])
