@@ -128,3 +128,11 @@ def setting_key(kind: str, backend: str, option: str) -> str:
     if kind == "reward":
         return f"agent.explorer.reward_options.{backend}.{option}"
     return option
+
+
+def interpreter_shorthand(options: Iterable[str]) -> list[str]:
+    """``--option KEY=V`` items (the interpreter's shorthand) as ``interpreter.KEY=V`` ``--set`` items."""
+    for item in options:
+        if "=" not in item:
+            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
+    return [f"interpreter.{item}" for item in options]

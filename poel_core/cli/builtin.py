@@ -176,12 +176,9 @@ def _purpose_args(p: argparse.ArgumentParser) -> None:
 
 def purpose_options(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The checked backend options of ``poel purpose``: ``--set`` items plus ``--option`` for the interpreter."""
-    from ..options import resolve_all, split
+    from ..options import interpreter_shorthand, resolve_all, split
 
-    for item in args.option:
-        if "=" not in item:
-            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
-    sets, rest = split(list(args.set) + [f"interpreter.{item}" for item in args.option])
+    sets, rest = split(list(args.set) + interpreter_shorthand(args.option))
     if rest:
         raise ConfigError(f"--set {rest[0]!r} is not a backend option",
                           "poel purpose takes interpreter.KEY=VALUE, speech.KEY=VALUE and sim.KEY=VALUE")

@@ -102,10 +102,7 @@ def export(run_dir: str | os.PathLike, out: str | os.PathLike, device: str = "cp
         raise AgentFileError(f"-o {out}: an agent file ends in {SUFFIX}", f"write it as {out.with_suffix(SUFFIX)}")
     rd = RunDir(run_dir)
     meta = rd.read()
-    found = checkpoint.load_latest(rd.checkpoints)
-    if found is None:
-        raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
-    ckpt, step, state = found
+    ckpt, step, state = checkpoint.require_latest(rd.path)
     cfg = meta["config"]
     options = dict(meta.get("options") or {})
     env = make_env(meta["sim"], cfg, options.get("sim"))

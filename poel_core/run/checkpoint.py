@@ -211,3 +211,11 @@ def load_latest(root: Path) -> tuple[Path, int, dict[str, Any]] | None:
         return None
     step, state = load(found[-1])
     return found[-1], step, state
+
+
+def require_latest(run: Path) -> tuple[Path, int, dict[str, Any]]:
+    """The newest checkpoint of the run directory ``run``, or the one-line error every command gives."""
+    found = load_latest(Path(run) / "checkpoints")
+    if found is None:
+        raise PoelError(f"{run} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
+    return found

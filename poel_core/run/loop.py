@@ -416,9 +416,6 @@ def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[An
         return meta, shipped.path.name, shipped.step, lambda agent: agent.load_network_state(shipped.networks)
     rd = RunDir(source)
     meta = rd.read()
-    found = checkpoint.load_latest(rd.checkpoints)
-    if found is None:
-        raise PoelError(f"{rd.path} has no checkpoint yet", "let the run reach run.checkpoint_every steps")
-    path, step, state = found
+    path, step, state = checkpoint.require_latest(rd.path)
     # a checkpoint that does not fit the run's agent is a one-line error, as on --resume
     return meta, path.name, step, lambda agent: checkpoint.restore(path, state, agent.load_state_dict, lambda s: None)

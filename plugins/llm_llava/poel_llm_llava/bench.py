@@ -26,7 +26,7 @@ from typing import Any
 from poel_core.cli.output import table
 from poel_core.errors import ConfigError, PoelError
 from poel_core.interpreter import validate
-from poel_core.options import resolve_all, split
+from poel_core.options import interpreter_shorthand, resolve_all, split
 from poel_core.scene import DEFAULT_SCENE
 
 from .benchset import KINDS, Case, select
@@ -51,10 +51,7 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 def _configured(args: argparse.Namespace) -> dict[str, Any] | None:
     """The checked options of the extra llava backend, or None when nothing beyond SmolLM2 is configured."""
-    for item in args.option:
-        if "=" not in item:
-            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
-    sets, rest = split(list(args.set) + [f"interpreter.{item}" for item in args.option])
+    sets, rest = split(list(args.set) + interpreter_shorthand(args.option))
     if rest:
         raise ConfigError(f"--set {rest[0]!r} is not an interpreter option",
                           "poel bench interpreter takes interpreter.KEY=VALUE (the llava backend's options)")
