@@ -25,6 +25,7 @@ from poel_core.statetree import to_numpy, to_torch
 from .achiever import GOAL_REWARDS, Distance, observation_reward
 from .behavior import ActorCritic, Learner, draw_noise, train_jointly
 from .memory import keep_freed_memory
+from .reward_scale import TermScales
 from .rssm import RSSM, State
 from .world_model import WorldModel
 
@@ -105,6 +106,7 @@ class LexaAgent:
         feat = self.wm.rssm.feat_dim
         self.terms = self._make_terms(cfg["explorer"], feat, m["stoch"], a)
         self.weights = dict(cfg["explorer"]["rewards"])
+        self.scales = TermScales.from_config(cfg["explorer"])  # the terms on a common scale, or as they are
         self.explorer = ActorCritic(feat, 0, a, cfg["explorer"]).to(self.device)
         self.goal_reward = cfg["achiever"]["reward"]
         if self.goal_reward not in ("temporal", "observation", *GOAL_REWARDS):
@@ -248,7 +250,8 @@ class LexaAgent:
 
         def explore_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
             imagined = {"features": traj["feat"][1:], "action": traj["action"]}
-            return sum(w * self.terms[name](imagined, context) for name, w in self.weights.items())
+            values = self.scales.apply({name: self.terms[name](imagined, context) for name in self.weights})
+            return sum(w * values[name] for name, w in self.weights.items())
 
         flat_embed = embed.reshape(-1, embed.shape[-1])
         perm = torch.as_tensor(self.rng.permutation(flat_embed.shape[0]), device=self.device)
@@ -280,6 +283,7 @@ class LexaAgent:
                 ach, traj = self.achiever.train_step(self.wm.rssm, start, goal_reward, goal,
                                                      frozen_modules=achiever.frozen_modules, noise=noises[1])
         out |= {f"explorer/{k}": v for k, v in ex.items()}
+        out |= {f"explorer/{k}": v for k, v in self.scales.metrics().items()}
         out |= {f"achiever/{k}": v for k, v in ach.items()}
         if self.goal_reward == "temporal":
             with torch.no_grad():
@@ -303,6 +307,7 @@ class LexaAgent:
             else:
                 out[name] = to_numpy(obj.state_dict())
         out["terms"] = {n: t.checkpoint() for n, t in self.terms.items() if getattr(t, "learned", False)}
+        out["reward_scale"] = self.scales.state_dict()
         out["counters"] = {"updates": self.updates, "explorer": self.explorer.updates,
                            "achiever": self.achiever.updates}
         out["rng"] = self.rng.bit_generator.state
@@ -339,6 +344,8 @@ class LexaAgent:
         for n, t in self.terms.items():
             if getattr(t, "learned", False):
                 t.restore(state["terms"][n])
+        if "reward_scale" in state:  # absent from checkpoints written before the option existed
+            self.scales.load_state_dict(state["reward_scale"])
         c = state["counters"]
         self.updates, self.explorer.updates, self.achiever.updates = c["updates"], c["explorer"], c["achiever"]
         self.rng.bit_generator.state = dict(state["rng"])

@@ -27,7 +27,10 @@ PAPER_AGENT: dict[str, Any] = {
               "embed_units": 400, "embed_layers": 3, "kl_balance": 0.8, "kl_free": 1.0, "kl_scale": 1.0,
               "state_scale": 10.0,
               "lr": 3e-4, "eps": 1e-5, "clip": 100.0},
-    "explorer": _AC | {"rewards": {"disagreement": 1.0},
+    # reward_scale: none (the weighted sum of the terms as they are) | std (each term divided by a running
+    # estimate of its standard deviation, at least reward_scale_floor; see reward_scale.py)
+    "explorer": _AC | {"rewards": {"disagreement": 1.0}, "reward_scale": "none", "reward_scale_decay": 0.99,
+                       "reward_scale_floor": 0.1,
                        "reward_options": {"disagreement": {"heads": 10, "units": 400, "layers": 4, "lr": 3e-4}}},
     # reward: temporal (-D(embed_hat, goal)) | cosine | max_cosine (embeddings) | observation (state mode)
     "achiever": _AC | {"reward": "temporal",

@@ -199,3 +199,17 @@ def test_observation_reward_refuses_pixels():
 def test_unknown_goal_reward_names_the_choices():
     with pytest.raises(ConfigError, match="temporal, observation, cosine, max_cosine"):
         smoke_agent(STATE, 0, "agent.achiever.reward=euclid")
+
+
+def test_reward_scale_std_reaches_the_explorer_and_survives_a_checkpoint(tmp_path):
+    agent = smoke_agent(STATE, 0, "agent.explorer.reward_scale=std")
+    ctx = RewardContext(object_names=NAMES)
+    out = agent.update_on(state_batch(), ctx)
+    scale = out["explorer/scale/disagreement"]
+    assert np.isfinite(scale) and scale >= 0.1
+    path = ckpt.save(tmp_path, 1, {"agent": agent.state_dict()})
+    other = smoke_agent(STATE, 1, "agent.explorer.reward_scale=std")
+    other.load_state_dict(ckpt.load(path)[1]["agent"])
+    assert other.scales.std == agent.scales.std
+    plain = smoke_agent(STATE, 0).update_on(state_batch(), ctx)
+    assert not any(k.startswith("explorer/scale/") for k in plain)
