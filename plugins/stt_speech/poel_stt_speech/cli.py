@@ -89,6 +89,9 @@ def bench_args(p: argparse.ArgumentParser) -> None:
                                     "(default: en-us+klatt:140,en-us:140,en-gb+f3:140)")
     p.add_argument("--speech", help="comma-separated speech backends (default: every installed one)")
     p.add_argument("--model", help="local model for the backends that load one (whisper, vosk)")
+    p.add_argument("--set", action="append", default=[], metavar="speech.KEY=VALUE",
+                   help="a declared option of the one backend --speech names, e.g. --speech whisper "
+                        "--set speech.grammar=false (repeatable)")
     p.add_argument("--interpreter", default="rule", help="interpreter that checks the objects (default: rule)")
     p.add_argument("--limit", type=int, help="only the first N phrases of each group, and N distractors")
     p.add_argument("--trials", action="store_true", help="with --json, include every sentence's result")
@@ -109,6 +112,16 @@ def bench(args: argparse.Namespace) -> int:
     for name in backends or ():
         get_registry().get("speech", name)  # an unknown name fails now, with the list of names
     options = {b: {"model": args.model} for b in MODEL_BACKENDS} if args.model else {}
+    if args.set:
+        from poel_core.options import resolve_all, split
+
+        sets, rest = split(args.set)
+        if rest:
+            raise ConfigError(f"--set {rest[0]!r} is not a speech option", "write it as --set speech.KEY=VALUE")
+        if not backends or len(backends) != 1:
+            raise ConfigError("--set speech.KEY=VALUE needs exactly one backend in --speech",
+                              "e.g. --speech whisper --set speech.grammar=false")
+        options.setdefault(backends[0], {}).update(resolve_all(sets, {"speech": backends[0]})["speech"])
     report = run(modes, voices, limit=args.limit, backends=backends, backend_options=options,
                  interpreter=args.interpreter, progress=lambda line: print(line, file=sys.stderr, flush=True))
     if args.json:

@@ -60,6 +60,8 @@ def test_purpose_from_audio_runs_the_interpreter(capsys, say):
         (["listen", "--audio", "FILE", "--speech", "klingon"], "unknown speech 'klingon'"),
         (["listen", "--audio", "FILE", "--mode", "dictation"], "invalid choice"),
         (["bench", "speech", "--modes", "dictation"], "unknown mode"),
+        (["bench", "speech", "--set", "speech.grammar=false"], "exactly one backend"),
+        (["bench", "speech", "--speech", "sphinx", "--set", "speech.grammar=false"], "no option 'grammar'"),
     ],
 )
 def test_user_errors_exit_2_with_one_line(capsys, say, argv, message, monkeypatch):

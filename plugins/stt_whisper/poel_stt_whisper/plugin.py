@@ -21,6 +21,11 @@ from poel_core.records import Option
 #: The modes and compute types, here so that listing plugins imports neither the backend nor faster-whisper.
 MODES = ("scene", "open")
 COMPUTE_TYPES = ("int8", "int8_float32", "float32")
+#: Who else reads the clip against the scene grammar when none of Whisper's hypotheses is a grammar sentence.
+SECOND_OPINIONS = ("sphinx", "none")
+#: Nats per token by which a grammar sentence may be less likely than Whisper's best guess and still win
+#: (why this value: :mod:`.grammar_choice`).
+MARGIN = 2.0
 
 #: ``--set speech.<name>=V`` (and ``--option``/``--model`` on poel listen): the factory's keyword arguments.
 OPTIONS = (
@@ -34,6 +39,11 @@ OPTIONS = (
     Option("check", bool, True, "refuse transcripts that are not purposes (small talk, questions, noise)"),
     Option("hotwords", bool, False, "also pass the scene's words as hotwords in scene mode (measured no better)"),
     Option("language", str, "en", "spoken language (tiny.en knows only English)"),
+    Option("grammar", bool, True, "scene mode: prefer a scene-grammar sentence (from the beam or the second "
+                                  "opinion) that Whisper finds within margin of its best guess"),
+    Option("second_opinion", str, "sphinx", "recogniser asked for a grammar sentence when the beam has none",
+           SECOND_OPINIONS),
+    Option("margin", float, MARGIN, "nats per token a grammar sentence may trail Whisper's best guess and win"),
 )
 
 

@@ -49,6 +49,8 @@ def test_without_the_model_wheel_the_error_names_it(monkeypatch):
     ({"cpu_threads": "two"}, "cpu_threads"),
     ({"compute_type": "float16"}, "compute_type"),
     ({"temperature": 0.5}, "unknown whisper option"),
+    ({"second_opinion": "vosk"}, "unknown second_opinion"),
+    ({"margin": -1.0}, "margin"),
 ])
 def test_bad_options_are_config_errors(options, message):
     with pytest.raises(ConfigError, match=message):
