@@ -1,4 +1,8 @@
-"""POEL core: hook specs, plugin registry, scene and goal data, CLI.
+"""POEL kernel: hook specs, plugin registry, records, backend protocols, options, the CLI skeleton and the kit.
+
+It holds no task and no trainer: the paper's tabletop (``poel-task-tabletop``)
+and the trainer (``poel-trainer``) are plugins like every backend, found
+through the ``poel`` entry points.
 
 Plugins import what they need from here::
 
@@ -23,6 +27,7 @@ from .records import (
     SceneObject,
     SimulatorBackend,
     SpeechBackend,
+    TaskBackend,
 )
 from .registry import create, get_registry
 
@@ -44,6 +49,7 @@ __all__ = [
     "SceneObject",
     "SimulatorBackend",
     "SpeechBackend",
+    "TaskBackend",
     "UnknownBackendError",
     "create",
     "get_registry",
@@ -51,13 +57,3 @@ __all__ = [
     "hookspec",
 ]
 
-
-def _register_env() -> None:
-    try:
-        from .env import register
-    except ImportError:  # gymnasium missing: the env is unavailable, the rest works
-        return
-    register()
-
-
-_register_env()

@@ -1,6 +1,6 @@
 """What an agent plugin offers to the run loop (a structural protocol).
 
-The run loop (:mod:`poel_core.run`) owns everything that does not depend on
+The run loop (:mod:`poel_trainer.run`) owns everything that does not depend on
 the learning method: the environment, the replay buffer, the schedule,
 checkpoints, evaluation and logs. An agent only decides actions and learns
 from replay batches, so a new method (or a baseline) needs nothing else.
@@ -8,7 +8,7 @@ from replay batches, so a new method (or a baseline) needs nothing else.
 An agent backend's factory is called as ``factory(spec=EnvSpec, config=dict,
 device=str)`` and must carry ``factory.presets``: a mapping from preset name
 (``smoke``, ``cpu``, ``paper``, ...) to a complete run configuration (see
-:func:`poel_core.run.config.base_config`), so presets stay data that the CLI
+:func:`poel_trainer.run.config.base_config`), so presets stay data that the CLI
 can list and override key by key without building the agent.
 """
 
@@ -43,7 +43,7 @@ class EnvSpec:
 
     @classmethod
     def from_env(cls, env: Any) -> EnvSpec:
-        """Read the spec off a :class:`poel_core.env.TabletopEnv`."""
+        """Read the spec off a :class:`poel_task_tabletop.env.TabletopEnv`."""
         obs = {k: (tuple(int(d) for d in s.shape), np.dtype(s.dtype).name) for k, s in env.observation_space.items()}
         return cls(
             obs_mode=env.obs_mode,
@@ -74,7 +74,7 @@ class EpisodePlan:
 
 @runtime_checkable
 class Agent(Protocol):
-    """A learning agent driven by :func:`poel_core.run.loop.run`.
+    """A learning agent driven by :func:`poel_trainer.run.loop.run`.
 
     ``state`` passed to :meth:`act` is the agent's own recurrent state (None at
     the start of an episode); observations are single steps (no batch axis).

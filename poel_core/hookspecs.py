@@ -37,6 +37,7 @@ from .records import (
     RewardBackend,
     SimulatorBackend,
     SpeechBackend,
+    TaskBackend,
 )
 
 PROJECT = "poel"
@@ -123,6 +124,24 @@ def poel_speech() -> Iterable[SpeechBackend]:
         @hookimpl
         def poel_speech():
             return [SpeechBackend("sphinx", Sphinx, "offline CMU Sphinx", {"offline"})]
+    """
+
+
+@hookspec
+def poel_tasks() -> Iterable[TaskBackend]:
+    """Tasks: a scene, its evaluation goals and its environment, chosen by name (``--task``).
+
+    The factory returns an object satisfying :class:`poel_core.task.Task`
+    (``name``, ``scene``, ``categories``, ``goals(scene)``, ``make_env(sim, ...)``);
+    simulators build ``task.scene``. The paper's tabletop is the
+    ``poel-task-tabletop`` package; a second task is one more package. Example::
+
+        @hookimpl
+        def poel_tasks():
+            def make():
+                from .task import ShelfTask     # heavy import inside
+                return ShelfTask()
+            return [TaskBackend("shelf", make, "put books on a shelf")]
     """
 
 
@@ -223,4 +242,5 @@ HOOK_KINDS: dict[str, str] = {
     "poel_rewards": "reward",
     "poel_agents": "agent",
     "poel_speech": "speech",
+    "poel_tasks": "task",
 }

@@ -8,13 +8,13 @@ was detected instead of starting a run that would ignore the user.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from .errors import PoelError
-from .records import Detection, Interpretation
+from .records import Detection, Interpretation, SceneObject
 from .registry import Registry, get_registry
-from .scene import DEFAULT_SCENE
 
 
 @dataclass
@@ -39,14 +39,17 @@ class PurposeResult:
         }
 
 
-def transcribe(audio: str, speech: str = "sphinx", registry: Registry | None = None,
+def transcribe(audio: str, objects: Sequence[SceneObject], speech: str = "sphinx", registry: Registry | None = None,
                options: dict[str, Any] | None = None) -> str:
-    """Speech to text with the scene's vocabulary; ``options`` go to the speech backend's factory."""
+    """Speech to text with the vocabulary of ``objects`` (the task's scene objects, passed by the caller).
+
+    ``options`` go to the speech backend's factory.
+    """
     from .speech import scene_vocabulary
 
     reg = registry or get_registry()
     stt = reg.create("speech", speech, **(options or {}))
-    return stt.transcribe(audio, vocabulary=scene_vocabulary(DEFAULT_SCENE.objects)).text
+    return stt.transcribe(audio, vocabulary=scene_vocabulary(objects)).text
 
 
 def run_pipeline(

@@ -176,6 +176,13 @@ class SpeechBackend(Backend):
     kind: ClassVar[str] = "speech"
 
 
+@dataclass(frozen=True)
+class TaskBackend(Backend):
+    """A task: the scene simulators build, its evaluation goals and its environment (see ``poel_core.task``)."""
+
+    kind: ClassVar[str] = "task"
+
+
 BACKEND_TYPES: dict[str, type[Backend]] = {
     cls.kind: cls
     for cls in (
@@ -185,6 +192,7 @@ BACKEND_TYPES: dict[str, type[Backend]] = {
         RewardBackend,
         AgentBackend,
         SpeechBackend,
+        TaskBackend,
     )
 }
 

@@ -45,7 +45,7 @@ ENV_STRICT = "POEL_STRICT_PLUGINS"
 BUILTIN_DISTRIBUTIONS = frozenset({
     "poel-agent-lexa", "poel-agent-random", "poel-detector-oracle", "poel-detector-yolo", "poel-llm-llava",
     "poel-llm-rule", "poel-reward-disagreement", "poel-reward-objects", "poel-sim-mujoco", "poel-sim-pybullet",
-    "poel-stt-speech", "poel-stt-whisper",
+    "poel-stt-speech", "poel-stt-whisper", "poel-task-tabletop", "poel-trainer",
 })
 
 #: Methods a built backend must have, per kind: a factory that returns anything else is the plugin's error.
@@ -55,6 +55,7 @@ REQUIRED_METHODS: dict[str, tuple[str, ...]] = {
     "interpreter": ("interpret",),
     "agent": ("plan_episode", "act", "update", "state_dict", "load_state_dict"),
     "speech": ("transcribe",),
+    "task": ("goals", "make_env"),
 }
 
 

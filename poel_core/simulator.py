@@ -10,8 +10,8 @@ backend with PyBullet):
 
 Scene
     The factory is called as ``factory(scene=SCENE, **options)`` and builds
-    exactly that :class:`~poel_core.scene.Scene` (by default
-    ``DEFAULT_SCENE``), exposed as ``self.scene``; the scene is passed, never
+    exactly that scene (the task's, ``poel_core.task.get_task(name).scene``;
+    the tabletop's is :class:`poel_task_tabletop.scene.Scene`), exposed as ``self.scene``; the scene is passed, never
     looked up. Every object of ``scene.objects`` exists under its ``name``.
 Units and frames
     Metres, radians, seconds. World frame: z up, the table top at z = 0,
@@ -23,7 +23,7 @@ Quaternions
     ``(w, x, y, z)``: convert). After ``reset`` a cube's quaternion is its
     yaw ``CubeSpec.yaw`` about z, ``(0, 0, sin(yaw/2), cos(yaw/2))``.
 Robot
-    The Kuka LBR iiwa 7 joint chain of :mod:`poel_core.kinematics`
+    The Kuka LBR iiwa 7 joint chain of :mod:`poel_task_tabletop.kinematics`
     (``JOINT_ORIGINS``, from ``kuka_iiwa/model.urdf``): joint ``i`` turns
     about the local z axis of its origin frame, angles ``(7,)`` in rad within
     ``scene.robot.joint_limits``, zero where the URDF has zero, so that
@@ -52,12 +52,11 @@ the record's ``options`` (``--set sim.<name>=VALUE``).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .records import CameraParams, Frame
-from .scene import Scene
 from .state import SimState
 
 
@@ -69,7 +68,7 @@ class Simulator(Protocol):
     ``"depth"``, ``"segmentation"``, ``"set_state"``.
     """
 
-    scene: Scene
+    scene: Any  # the task's scene: cubes, boxes, robot, camera, physics_hz, substeps, objects
 
     def reset(self, seed: int | None = None) -> SimState:
         """Put the robot at ``scene.robot.home`` (gripper open) and every object at its scene pose, at rest."""

@@ -7,8 +7,7 @@ import subprocess
 import sys
 
 import pytest
-
-from poel_core.run.rundir import RunDir
+from poel_trainer.run.rundir import RunDir
 
 
 def _poel(*args: str, timeout: int = 120) -> subprocess.CompletedProcess:
@@ -53,7 +52,7 @@ def test_a_second_writer_is_refused_with_the_holders_pid_and_the_lock_dies_with_
         assert f"in use by PID {os.getpid()}" in out.stderr
         assert not rd.exists()
     # a holder killed without cleanup: the kernel drops its flock, the next writer takes over
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom poel_core.run.rundir import RunDir\n"
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom poel_trainer.run.rundir import RunDir\n"
                                f"cm = RunDir({str(rd.path)!r}).lock(); cm.__enter__(); print('held', flush=True)\n"
                                "time.sleep(60)"], stdout=subprocess.PIPE, text=True)
     assert holder.stdout.readline().strip() == "held"

@@ -8,15 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from poel_task_tabletop.goals import goal_suite
+from poel_task_tabletop.scene import DEFAULT_SCENE
+from poel_trainer.experiment.compare import bootstrap_difference, compare, compare_markdown
+from poel_trainer.experiment.plots import figure2, panels
+from poel_trainer.experiment.results import collect, eval_groups
+from poel_trainer.run.evaluate import group_of
 
 from poel_core.cli import main
 from poel_core.errors import PoelError
-from poel_core.experiment.compare import bootstrap_difference, compare, compare_markdown
-from poel_core.experiment.plots import figure2, panels
-from poel_core.experiment.results import collect, eval_groups
-from poel_core.goals import goal_suite
-from poel_core.run.evaluate import group_of
-from poel_core.scene import DEFAULT_SCENE
 
 GOALS = goal_suite(DEFAULT_SCENE)
 

@@ -16,17 +16,11 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
+from poel_task_tabletop.testing import CrossBackendConformance, check_gymnasium_env, check_simulator
 
 from poel_core.records import Interpretation
 from poel_core.registry import create
-from poel_core.testing import (
-    CrossBackendConformance,
-    check_detector,
-    check_interpreter,
-    check_reward,
-    check_simulator,
-    checks,
-)
+from poel_core.testing import check_detector, check_interpreter, check_reward
 
 CAPS = {"depth", "segmentation", "set_state"}
 
@@ -85,7 +79,7 @@ def test_broken_simulator_is_named(sim, defect, message):
 def test_gymnasium_check_catches_a_wrong_image(sim):
     """A backend whose frames disagree with the scene's camera breaks the env's observation space."""
     with pytest.raises(AssertionError, match="observation space"):
-        checks.check_gymnasium_env(Defective(sim, render=_small_render(sim)))
+        check_gymnasium_env(Defective(sim, render=_small_render(sim)))
 
 
 # ------------------------------------------------------------------ detectors
@@ -215,7 +209,7 @@ def poel_simulators():
 ''',
     # the one subclass a package writes, plus a gap declared on a check that passes: it must fail (strict)
     "tests/test_cross.py": '''
-from poel_core.testing import CrossBackendConformance
+from poel_task_tabletop.testing import CrossBackendConformance
 
 
 class TestSound(CrossBackendConformance):

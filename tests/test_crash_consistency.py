@@ -15,7 +15,7 @@ import pytest
 def test_a_run_killed_at_random_moments_ends_bit_identical_to_an_unkilled_one(tmp_path):
     seed, kills = os.environ.get("POEL_CRASH_SEED", "0"), os.environ.get("POEL_CRASH_KILLS", "24")
     # a fresh process forks the attempts: nothing of this test process (threads, open files) is inherited
-    out = subprocess.run([sys.executable, "-m", "poel_core.run.crashtest", "--json", "--seed", seed,
+    out = subprocess.run([sys.executable, "-m", "poel_trainer.run.crashtest", "--json", "--seed", seed,
                           "--kills", kills, "--workdir", str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert out.stdout.startswith("{"), out.stderr[-3000:]
     summary = json.loads(out.stdout)
@@ -31,7 +31,7 @@ def test_a_run_killed_at_random_moments_ends_bit_identical_to_an_unkilled_one(tm
 def test_lexa_resumes_bit_exact_from_every_checkpoint(tmp_path):
     """The smallest LEXA: resumed from each of its checkpoints, weights, optimiser moments, replay, evaluations
     and logs equal the unbroken run's (about 5 CPU-minutes)."""
-    from poel_core.run.resumecheck import resume_from_each
+    from poel_trainer.run.resumecheck import resume_from_each
 
     rows = resume_from_each("lexa", "smoke", 160, 20, ['run.eval_goals=["posture_home"]', "run.eval_every=40"],
                             workdir=tmp_path)

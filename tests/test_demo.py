@@ -7,7 +7,7 @@ import json
 import subprocess
 import sys
 
-from poel_core.report import video
+from poel_trainer.report import video
 
 
 def test_demo_shows_the_trained_agent_then_the_pipeline(tmp_path):

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from poel_trainer.experiment.diagnose import diagnose, render
+from poel_trainer.experiment.export import export_run
+from poel_trainer.launch import LaunchSpec, launch
 
 from poel_core.cli import main
 from poel_core.errors import PoelError
-from poel_core.experiment.diagnose import diagnose, render
-from poel_core.experiment.export import export_run
-from poel_core.launch import LaunchSpec, launch
 
 CUBES = ("red_cube", "green_cube", "blue_cube")
 

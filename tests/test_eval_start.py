@@ -7,8 +7,7 @@ import subprocess
 import sys
 
 import pytest
-
-from poel_core.run.loop import RunOptions, evaluate_run, run
+from poel_trainer.run.loop import RunOptions, evaluate_run, run
 
 GOALS = 'run.eval_goals=["posture_home","reach_blue"]'
 
@@ -22,7 +21,7 @@ def smoke_run(tmp_path_factory):
 
 
 def test_eval_from_near_a_cube_starts_there(smoke_run, monkeypatch):
-    from poel_core import env as env_mod
+    from poel_task_tabletop import env as env_mod
 
     starts = []
     original = env_mod.TabletopEnv.reset

@@ -6,10 +6,10 @@ import json
 from pathlib import Path
 
 import pytest
+from poel_trainer.experiment import paper_grid
+from poel_trainer.experiment.results import mean_se
 
 from poel_core.cli import main
-from poel_core.experiment import paper_grid
-from poel_core.experiment.results import mean_se
 
 
 def test_paper_grid_shape():

@@ -7,15 +7,15 @@ import shutil
 from pathlib import Path
 
 import pytest
+from poel_trainer.experiment import paper_grid
+from poel_trainer.experiment.export import downsample_rows, export_run, export_runs
+from poel_trainer.experiment.grid import completed_in, export_dir
+from poel_trainer.experiment.ray_runner import _task, run_grid
+from poel_trainer.experiment.results import focus_from_rows, focus_segments, load_run
+from poel_trainer.launch import LaunchSpec, launch
 
 from poel_core.cli import main
 from poel_core.errors import PoelError
-from poel_core.experiment import paper_grid
-from poel_core.experiment.export import downsample_rows, export_run, export_runs
-from poel_core.experiment.grid import completed_in, export_dir
-from poel_core.experiment.ray_runner import _task, run_grid
-from poel_core.experiment.results import focus_from_rows, focus_segments, load_run
-from poel_core.launch import LaunchSpec, launch
 
 GOALS = 'run.eval_goals=["posture_home","reach_blue","push_blue_0"]'
 OVERRIDES = [GOALS, "run.eval_every=40"]

@@ -6,12 +6,12 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from poel_task_tabletop import kinematics
+from poel_task_tabletop import thresholds as T
+from poel_task_tabletop.goals import get_goal, goal_suite
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core import kinematics
-from poel_core import thresholds as T
 from poel_core.errors import ConfigError
-from poel_core.goals import get_goal, goal_suite
-from poel_core.scene import DEFAULT_SCENE
 
 
 def test_suite_counts():

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_task_tabletop import labels
+from poel_task_tabletop import thresholds as T
 
-from poel_core import labels
-from poel_core import thresholds as T
 from poel_core.records import Detection
 
 EPS = 1e-6
@@ -37,7 +37,7 @@ def test_batch_shapes_broadcast_over_time():
 
 
 def test_detection_to_scene_object():
-    from poel_core.scene import DEFAULT_SCENE
+    from poel_task_tabletop.scene import DEFAULT_SCENE
 
     scene = DEFAULT_SCENE.objects  # the caller passes the scene: a record consults none
     blue = Detection("blue_cube", (0, 0, 4, 4), 0.9).as_scene_object(scene)

@@ -21,13 +21,13 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 from PIL import Image
+from poel_trainer.report import video
+from poel_trainer.run import RunOptions, run
+from poel_trainer.run import tensorboard as tb
+from poel_trainer.run.evaluate import EpisodeMedia
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from poel_core.cli.main import main
-from poel_core.report import video
-from poel_core.run import RunOptions, run
-from poel_core.run import tensorboard as tb
-from poel_core.run.evaluate import EpisodeMedia
 
 ROOT = Path(__file__).resolve().parents[1]
 GOALS = ["posture_home", "posture_left", "reach_blue", "push_blue_0", "place_blue_left_box_over"]
@@ -232,7 +232,7 @@ def test_report_renders_figures_table_and_video_in_headless_chromium(smoke_run, 
 
 
 def test_report_falls_back_to_the_training_evaluations_media(smoke_run, tmp_path):
-    from poel_core.report.page import build
+    from poel_trainer.report.page import build
 
     bare = tmp_path / "run"
     shutil.copytree(smoke_run, bare, ignore=shutil.ignore_patterns("videos", "replay", "checkpoints"))

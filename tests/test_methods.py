@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from poel_trainer.launch import LaunchSpec, launch
+from poel_trainer.methods import METHODS, FocusMetrics, InitialPositions, resolve
 
 from poel_core.errors import ConfigError, PoelError
-from poel_core.launch import LaunchSpec, launch
-from poel_core.methods import METHODS, FocusMetrics, InitialPositions, resolve
 
 CUBES = ("red_cube", "green_cube", "blue_cube")
 
@@ -43,7 +43,7 @@ def test_unknown_method():
 
 
 def test_every_method_is_documented():
-    import poel_core.methods as methods
+    import poel_trainer.methods as methods
 
     assert set(METHODS) == {"lexa", "alan", "poel", "poel_rewards_only", "poel_starts_only"}
     assert all(m.description for m in METHODS.values())

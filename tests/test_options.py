@@ -6,12 +6,12 @@ import json
 import types
 
 import pytest
+from poel_trainer.launch import LaunchSpec, launch
+from poel_trainer.methods import resolve
 
 from poel_core import SimulatorBackend, SpeechBackend, hookimpl
 from poel_core.cli.main import main
 from poel_core.errors import ConfigError
-from poel_core.launch import LaunchSpec, launch
-from poel_core.methods import resolve
 from poel_core.options import resolve as resolve_options
 from poel_core.options import resolve_all, split
 from poel_core.records import Option
@@ -129,8 +129,9 @@ def test_bad_options_are_one_line_errors(argv, message, tmp_path, capsys):
 
 def test_run_delivers_options_saves_them_and_reuses_them(tmp_path, monkeypatch):
     """sim and detector options reach the factories, run.json keeps them, --resume and poel eval reuse them."""
+    import poel_trainer.run.loop as loop
+
     import poel_core.registry as registry_module
-    import poel_core.run.loop as loop
 
     built: list[tuple[str, str, dict]] = []
     real_create = registry_module.Registry.create

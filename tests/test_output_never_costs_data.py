@@ -8,11 +8,10 @@ import subprocess
 import sys
 
 import pytest
-
-from poel_core.experiment.grid import GridRun, completed_in
-from poel_core.launch import LaunchSpec
-from poel_core.run import RunOptions, checkpoint, loop, run
-from poel_core.run.rundir import RunDir
+from poel_trainer.experiment.grid import GridRun, completed_in
+from poel_trainer.launch import LaunchSpec
+from poel_trainer.run import RunOptions, checkpoint, loop, run
+from poel_trainer.run.rundir import RunDir
 
 ONE_GOAL = 'run.eval_goals=["posture_home"]'  # one evaluation goal keeps each run to seconds
 ARGS = ["run", "--agent", "random", "--config", "smoke", "--steps", "60", "--no-progress", "--set", ONE_GOAL]

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core import kinematics
 from poel_core.registry import get_registry
-from poel_core.scene import DEFAULT_SCENE
 
 
 @pytest.fixture(scope="module", params=get_registry().names("simulator"))

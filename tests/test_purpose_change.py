@@ -12,10 +12,10 @@ import json
 from pathlib import Path
 
 import pytest
+from poel_trainer.launch import LaunchSpec, launch
+from poel_trainer.purpose_run import changes, history
 
 from poel_core.errors import ConfigError
-from poel_core.launch import LaunchSpec, launch
-from poel_core.purpose_run import changes, history
 
 CUBES = ("red_cube", "green_cube", "blue_cube")
 
@@ -66,9 +66,10 @@ def test_purpose_change_on_resume_switches_rewards_and_starts(tmp_path):
     assert after[-1]["starts/blue_cube"] == 3 and after[-1]["starts/green_cube"] == 2
 
     # poel plot marks the change on the curves, in the run's colour
+    from poel_trainer.experiment.plots import purpose_changes
+    from poel_trainer.experiment.results import collect
+
     from poel_core.cli.main import main
-    from poel_core.experiment.plots import purpose_changes
-    from poel_core.experiment.results import collect
 
     assert purpose_changes(collect([run])) == {"random [green_cube]": [60]}
     assert main(["plot", str(run), "-o", str(tmp_path / "fig2.png")]) == 0 and (tmp_path / "fig2.png").stat().st_size

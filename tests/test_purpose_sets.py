@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from poel_core.launch import LaunchSpec, launch
+from poel_trainer.launch import LaunchSpec, launch
 
 CUBES = ("red_cube", "green_cube", "blue_cube")
 

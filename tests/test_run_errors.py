@@ -14,12 +14,12 @@ from pathlib import Path
 
 import psutil
 import pytest
+from poel_trainer.experiment import reaper
+from poel_trainer.experiment.ray_runner import check_reachable
+from poel_trainer.run import checkpoint, rundir
+from poel_trainer.run.rundir import RunDir
 
 from poel_core.cli.main import main
-from poel_core.experiment import reaper
-from poel_core.experiment.ray_runner import check_reachable
-from poel_core.run import checkpoint, rundir
-from poel_core.run.rundir import RunDir
 
 ONE_GOAL = 'run.eval_goals=["posture_home"]'
 
@@ -48,9 +48,10 @@ def random_run(tmp_path, capsys) -> Path:
 
 
 def test_a_checkpoint_of_another_configuration_is_refused_in_one_line(tmp_path, capsys):
+    from poel_trainer.run import resolve_config
+    from poel_trainer.run.loop import make_agent, make_env
+
     from poel_core.agent import EnvSpec
-    from poel_core.run import resolve_config
-    from poel_core.run.loop import make_agent, make_env
 
     logdir = tmp_path / "small"
     small = ["--set", "run.checkpoint_every=20", "--set", "run.prefill=20", "--set", "agent.model.deter=16"]
@@ -152,7 +153,7 @@ def test_an_unreachable_ray_address_fails_at_once(tmp_path, capsys):
 
 DRIVER = """
 import subprocess, sys, time
-from poel_core.experiment import reaper
+from poel_trainer.experiment import reaper
 handle = reaper.start(poll_s=0.2)
 kids = [subprocess.Popen(["sleep", "300"]),
         subprocess.Popen(["sleep", "300"], start_new_session=True),  # like a daemon in its own session

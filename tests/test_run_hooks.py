@@ -7,11 +7,11 @@ import types
 
 import numpy as np
 import pytest
+from poel_trainer.run import RunOptions, run
 
 from poel_core import hookimpl
 from poel_core.hookspecs import RUN_HOOKS
 from poel_core.registry import Registry, RunHooks, get_registry
-from poel_core.run import RunOptions, run
 
 QUICK = {"run": {"eval_goals": ["posture_home"]}}
 
@@ -41,7 +41,7 @@ class Recorder:
 
 
 def _config():
-    from poel_core.run.config import merge, resolve_config
+    from poel_trainer.run.config import merge, resolve_config
 
     return merge(resolve_config("random", "smoke"), QUICK)
 

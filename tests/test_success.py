@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_task_tabletop import success
+from poel_task_tabletop import thresholds as T
+from poel_task_tabletop.goals import goal_suite
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core import success
-from poel_core import thresholds as T
-from poel_core.goals import goal_suite
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.state import ObjectPose, SimState
 
 EPS = 1e-6

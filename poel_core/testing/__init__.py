@@ -12,25 +12,24 @@ fixture::
 
         capabilities = {"text", "exact"}   # flags select the optional checks
 
-A simulator is held to the PyBullet reference the same way: subclass
-``CrossBackendConformance`` and set ``simulator_name`` (see
-``poel_core.testing.cross``).
+The kernel's kit is generic: it needs no task and no physics engine. The
+checks that need the tabletop task (its goals, kinematics, environment, and
+a simulator held to the PyBullet reference with one subclass of
+``CrossBackendConformance``) ship with the task, in
+``poel_task_tabletop.testing``.
 
 Outside pytest, the ``check_*`` functions run the same checks and raise
 ``AssertionError`` with a message naming the broken rule.
 """
 
 from .checks import check_detector, check_interpreter, check_reward, check_simulator
-from .cross import CrossBackendConformance, TaskConformance
 from .mixins import DetectorConformance, InterpreterConformance, RewardConformance, SimulatorConformance
 
 __all__ = [
-    "CrossBackendConformance",
     "DetectorConformance",
     "InterpreterConformance",
     "RewardConformance",
     "SimulatorConformance",
-    "TaskConformance",
     "check_detector",
     "check_interpreter",
     "check_reward",

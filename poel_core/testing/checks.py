@@ -1,4 +1,10 @@
-"""Plain check functions: each raises AssertionError naming the rule a backend breaks."""
+"""Plain check functions: each raises AssertionError naming the rule a backend breaks.
+
+The kit holds no scene: a simulator is checked against its own ``sim.scene``;
+interpreters and reward terms get the small fixed inputs below
+(:data:`REFERENCE_OBJECTS`, :data:`REFERENCE_CUBES`), the names and sizes of
+the paper's objects, so that their purposes have right answers.
+"""
 
 from __future__ import annotations
 
@@ -10,10 +16,17 @@ import numpy as np
 from ..interpreter import validate
 from ..records import Detection, Frame, Interpretation, SceneObject
 from ..reward import RewardContext
-from ..scene import DEFAULT_SCENE
 from ..state import SimState
 
 # ------------------------------------------------------------------ interpreter
+#: The objects the interpreter checks ask about: the paper's five (cubes, then boxes), sizes in metres.
+REFERENCE_OBJECTS = (
+    SceneObject("red_cube", "red", "cube", (0.05, 0.05, 0.05)),
+    SceneObject("green_cube", "green", "cube", (0.05, 0.05, 0.05)),
+    SceneObject("blue_cube", "blue", "cube", (0.05, 0.05, 0.05)),
+    SceneObject("left_box", "brown", "box", (0.16, 0.16, 0.05)),
+    SceneObject("right_box", "grey", "box", (0.16, 0.16, 0.05)),
+)
 PURPOSES = (
     "learn to manipulate blue objects",
     "Learn to lift the RED cube!",
@@ -35,7 +48,7 @@ UNFAMILIAR_SCENE = (
 )
 
 
-def interpreter_answers(interpreter: Any, purpose: str, objects=DEFAULT_SCENE.objects) -> Interpretation:
+def interpreter_answers(interpreter: Any, purpose: str, objects=REFERENCE_OBJECTS) -> Interpretation:
     """Run once and check the answer's form (type, names, matched flag, rationale)."""
     result = interpreter.interpret(purpose, list(objects))
     assert isinstance(result, Interpretation), f"interpret() returned {type(result).__name__}, not Interpretation"
@@ -82,7 +95,6 @@ def check_interpreter_exact(interpreter: Any) -> None:
 # ------------------------------------------------------------------ simulator
 def check_simulator(sim: Any, capabilities: Collection[str] = ()) -> None:
     """Reset, state, control, stepping and rendering behave as the Simulator protocol says."""
-    scene = sim.scene
     state = sim.reset(seed=0)
     assert isinstance(state, SimState), "reset() must return a SimState"
     check_reset_matches_scene(sim)
@@ -90,31 +102,6 @@ def check_simulator(sim: Any, capabilities: Collection[str] = ()) -> None:
     check_control_moves_arm(sim)
     if "set_state" in capabilities:
         check_set_state_roundtrip(sim)
-    check_gymnasium_env(sim)
-    assert len(scene.cubes) == 3
-
-
-def check_gymnasium_env(sim: Any) -> None:
-    """``poel/Tabletop-v0`` on this simulator passes gymnasium's own checker in both obs modes.
-
-    The environment wraps the given instance, so the kit checks the backend a
-    user will train on (observation spaces, dtypes, seeding, render) without
-    building a second copy; the caller keeps ownership and closes it.
-    """
-    from gymnasium.utils.env_checker import check_env
-    from gymnasium.utils.passive_env_checker import env_render_passive_checker
-
-    from ..env import TabletopEnv
-
-    cam = sim.scene.camera
-    for obs_mode in ("pixels", "state"):
-        env = TabletopEnv(sim, obs_mode=obs_mode, render_mode="rgb_array")
-        # check_env holds reset's and step's observations to observation_space, which the env builds
-        # from the scene's camera; its render check would build a second env by name, so it is skipped
-        check_env(env, skip_render_check=True)
-        env_render_passive_checker(env)
-        image = env.render()
-        assert image.shape == (cam.height, cam.width, 3), f"render() gave {image.shape}"
 
 
 def check_reset_matches_scene(sim: Any, tol: float = 0.005) -> None:
@@ -197,12 +184,14 @@ def check_detector(detector: Any, sim: Any, capabilities: Collection[str] = ()) 
 # ------------------------------------------------------------------ reward
 #: The sizes the kit builds a reward term for: ``create("reward", name, **REWARD_DIMS)``.
 REWARD_DIMS = {"feature_dim": 16, "stoch_dim": 8, "action_dim": 5}
+#: Cube name -> resting centre (m) of the reward checks' batches (the paper's three cubes).
+REFERENCE_CUBES = {"red_cube": (0.68, 0.0, 0.025), "green_cube": (0.50, 0.15, 0.025),
+                   "blue_cube": (0.50, -0.15, 0.025)}
 
 
 def reward_context() -> RewardContext:
-    names = tuple(c.name for c in DEFAULT_SCENE.cubes)
-    return RewardContext(relevant=("blue_cube",), object_names=names,
-                         initial_heights={c.name: c.position[2] for c in DEFAULT_SCENE.cubes})
+    return RewardContext(relevant=("blue_cube",), object_names=tuple(REFERENCE_CUBES),
+                         initial_heights={name: p[2] for name, p in REFERENCE_CUBES.items()})
 
 
 def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.ndarray]:
@@ -212,7 +201,7 @@ def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.nd
     object_positions (..., 3, 3), initial_heights (..., 3), initial_positions (..., 3, 3), is_first (...).
     """
     rng = np.random.default_rng(seed)
-    cubes = np.array([c.position for c in DEFAULT_SCENE.cubes])  # (3, 3)
+    cubes = np.array(list(REFERENCE_CUBES.values()))  # (3, 3)
     objects = np.broadcast_to(cubes, (*lead, 3, 3)) + rng.normal(0, 0.01, (*lead, 3, 3))
     first = np.zeros(lead, dtype=bool)
     if len(lead) == 2:

@@ -52,9 +52,6 @@ class SimulatorConformance:
             pytest.skip("backend does not claim the 'set_state' capability")
         checks.check_set_state_roundtrip(simulator)
 
-    def test_gymnasium_env(self, simulator):
-        checks.check_gymnasium_env(simulator)
-
 
 class DetectorConformance:
     """Supply ``detector`` and ``simulator`` fixtures; capability ``3d`` checks positions."""

@@ -10,9 +10,10 @@ its entry here is removed.
 
 from __future__ import annotations
 
+from poel_task_tabletop.testing import CrossBackendConformance, TaskConformance
+from poel_task_tabletop.testing.pairs import REFERENCE
+
 from poel_core.registry import get_registry
-from poel_core.testing import CrossBackendConformance, TaskConformance
-from poel_core.testing.pairs import REFERENCE
 
 
 class TestPyBulletTask(TaskConformance):

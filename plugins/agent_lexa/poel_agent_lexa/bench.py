@@ -73,9 +73,8 @@ def _batch(spec: Any, b: int, t: int, device: str) -> dict[str, Any]:
 def _env_timing(sim: str, cfg: dict[str, Any], agent: Any, steps: int = 30) -> tuple[float, float, float]:
     """Seconds per env step and per act call, and replay bytes per stored step, on the real simulator."""
     import numpy as np
-
-    from poel_core.run.loop import _record, make_env
-    from poel_core.run.replay import Replay
+    from poel_trainer.run.loop import _record, make_env
+    from poel_trainer.run.replay import Replay
 
     env = make_env(sim, cfg)
     try:
@@ -102,9 +101,9 @@ def _env_timing(sim: str, cfg: dict[str, Any], agent: Any, steps: int = 30) -> t
 
 def _eval_timing(sim: str, cfg: dict[str, Any], agent: Any, goals: int = 2) -> float:
     """Seconds per goal of the goal evaluation (goal observation + one episode from home)."""
-    from poel_core.goals import goal_suite
-    from poel_core.run.evaluate import goal_observation, run_goal_episode
-    from poel_core.run.loop import make_env
+    from poel_task_tabletop.goals import goal_suite
+    from poel_trainer.run.evaluate import goal_observation, run_goal_episode
+    from poel_trainer.run.loop import make_env
 
     env = make_env(sim, cfg)
     try:
@@ -125,8 +124,8 @@ def whole_run(sim: str, preset: str, overrides: list[str], steps: int) -> dict[s
     """
     import tempfile
 
-    from poel_core.run.config import resolve_config
-    from poel_core.run.loop import RunOptions, run
+    from poel_trainer.run.config import resolve_config
+    from poel_trainer.run.loop import RunOptions, run
 
     cfg = resolve_config("lexa", preset, overrides)
     prefill, log_every = int(cfg["run"]["prefill"]), max(steps // 8, 1)
@@ -149,10 +148,10 @@ def whole_run(sim: str, preset: str, overrides: list[str], steps: int) -> dict[s
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
     import torch
+    from poel_trainer.run.config import resolve_config
 
     from poel_core.agent import EnvSpec
     from poel_core.reward import RewardContext
-    from poel_core.run.config import resolve_config
 
     from .agent import LexaAgent
     from .memory import keep_freed_memory

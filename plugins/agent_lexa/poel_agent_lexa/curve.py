@@ -28,8 +28,9 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 def command_of(meta: dict[str, Any], rd: Path, steps: int) -> str:
     """The ``poel run`` line that reproduces a run (its config is given as the preset plus overrides)."""
+    from poel_trainer.run.config import agent_presets
+
     from poel_core.config import flatten
-    from poel_core.run.config import agent_presets
 
     cfg = meta["config"]
     preset_name, base = "custom", {}
@@ -87,7 +88,7 @@ def plot(run: dict[str, Any], base: dict[str, Any], out: Path) -> Path:
 def run(args: argparse.Namespace) -> int:
     learner, base = load_curve(Path(args.run)), load_curve(Path(args.baseline))
     if args.final_episodes > 0:  # the last training evaluation has one episode per goal; this one has more
-        from poel_core.run import evaluate_run
+        from poel_trainer.run import evaluate_run
 
         for curve in (learner, base):
             result = evaluate_run(curve["dir"], episodes=args.final_episodes)

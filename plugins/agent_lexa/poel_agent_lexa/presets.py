@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from poel_core.run.config import base_config, merge
+from poel_trainer.run.config import base_config, merge
 
 _AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1e-4, "slow_every": 100, "clip": 100.0,
        "actor_units": 400, "actor_layers": 4, "actor_lr": 8e-5, "value_units": 400, "value_layers": 3,

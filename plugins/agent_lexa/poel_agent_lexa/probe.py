@@ -89,14 +89,14 @@ def _windows(eps: list[dict[str, np.ndarray]], n: int, length: int, rng: np.rand
 
 def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int = 0) -> dict[str, Any]:
     import torch
+    from poel_task_tabletop import labels
+    from poel_trainer.run import checkpoint
+    from poel_trainer.run.loop import make_agent, make_env
+    from poel_trainer.run.rundir import RunDir
 
-    from poel_core import labels
     from poel_core.agent import EnvSpec
     from poel_core.errors import ConfigError
     from poel_core.reward import RewardContext
-    from poel_core.run import checkpoint
-    from poel_core.run.loop import make_agent, make_env
-    from poel_core.run.rundir import RunDir
 
     from .rssm import RSSM
 

@@ -8,11 +8,11 @@ import sys
 
 import numpy as np
 import pytest
+from poel_trainer.run import agentfile, checkpoint
+from poel_trainer.run.evaluate import evaluate
+from poel_trainer.run.loop import RunOptions, evaluate_run, make_agent, make_env, run
 
 from poel_core.agent import EnvSpec
-from poel_core.run import agentfile, checkpoint
-from poel_core.run.evaluate import evaluate
-from poel_core.run.loop import RunOptions, evaluate_run, make_agent, make_env, run
 
 GOALS = 'run.eval_goals=["posture_home","reach_blue"]'
 
@@ -90,7 +90,7 @@ def test_shipped_cpu_agent_is_small_trained_and_loads_into_the_cpu_preset():
     assert path is not None and path.stat().st_size < 3_000_000
     shipped = agentfile.read(path)
     assert shipped.step == 100_000 and shipped.sim == "pybullet" and shipped.config["env"]["obs_mode"] == "state"
-    from poel_core.run import resolve_config
+    from poel_trainer.run import resolve_config
 
     preset = resolve_config("lexa", "cpu")
     assert shipped.config["agent"]["model"] == preset["agent"]["model"]  # the cpu preset's networks

@@ -82,9 +82,9 @@ def test_precision_auto_follows_the_hardware_and_bad_names_fail():
 
 def _agent(fast: bool, preset: str = "cpu", seed: int = 0):
     from poel_agent_lexa.agent import LexaAgent
+    from poel_trainer.run.config import resolve_config
 
     from poel_core.agent import EnvSpec
-    from poel_core.run.config import resolve_config
 
     cfg = resolve_config("lexa", preset, ["replay.batch=4", "replay.length=10", f"agent.fast={str(fast).lower()}",
                                           "agent.imag_starts=0"])

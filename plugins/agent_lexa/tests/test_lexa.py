@@ -11,12 +11,12 @@ import pytest
 import torch
 from poel_agent_lexa.achiever import GOAL_REWARDS, Distance
 from poel_agent_lexa.agent import LexaAgent
+from poel_trainer.run import checkpoint as ckpt
+from poel_trainer.run.config import resolve_config
 
 from poel_core.agent import EnvSpec
 from poel_core.errors import ConfigError
 from poel_core.reward import RewardContext
-from poel_core.run import checkpoint as ckpt
-from poel_core.run.config import resolve_config
 
 POEL = [sys.executable, "-m", "poel_core"]
 NAMES = ("red_cube", "green_cube", "blue_cube")
@@ -159,7 +159,7 @@ def test_smoke_run_completes(sim, tmp_path):
 
 
 def test_learning_curve_command_writes_png_and_json(tmp_path):
-    from poel_core.run import RunOptions, run
+    from poel_trainer.run import RunOptions, run
 
     for name, steps in (("a", 60), ("b", 40)):
         run(RunOptions(sim="pybullet", agent="random", preset="smoke", steps=steps, logdir=str(tmp_path / name),

@@ -10,9 +10,9 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from poel_trainer.run.config import base_config
 
 from poel_core.agent import EnvSpec, EpisodePlan
-from poel_core.run.config import base_config
 
 
 class RandomAgent:

@@ -13,15 +13,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from poel_trainer.run import RunOptions, evaluate_run, run
+from poel_trainer.run import checkpoint as ckpt
+from poel_trainer.run.config import resolve_config
+from poel_trainer.run.metrics import read
+from poel_trainer.run.replay import Replay
 
 from poel_core import AgentBackend, hookimpl
 from poel_core.errors import ConfigError
 from poel_core.registry import get_registry
-from poel_core.run import RunOptions, evaluate_run, run
-from poel_core.run import checkpoint as ckpt
-from poel_core.run.config import resolve_config
-from poel_core.run.metrics import read
-from poel_core.run.replay import Replay
 
 POEL = [sys.executable, "-m", "poel_core"]
 
@@ -206,7 +206,7 @@ def test_non_finite_loss_stops_with_a_message_and_keeps_the_last_good_checkpoint
     registry = get_registry()
     if "nan_test" not in registry.names("agent"):
         assert registry.add_plugin(_NanPlugin(), "nan_test_plugin")
-    from poel_core.run.loop import NonFiniteLoss
+    from poel_trainer.run.loop import NonFiniteLoss
 
     o = opts(tmp_path / "r", steps=200, overrides=["run.train_every=1"])
     o.agent = "nan_test"

@@ -11,10 +11,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from poel_task_tabletop.scene import DEFAULT_SCENE, Scene
 
 from poel_core.errors import ConfigError
 from poel_core.records import Detection, Frame
-from poel_core.scene import DEFAULT_SCENE, Scene
 
 from .boxes import segmentation_boxes
 

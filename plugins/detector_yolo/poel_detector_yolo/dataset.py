@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 from PIL import Image
+from poel_task_tabletop.scene import Scene
 
 from poel_core.errors import ConfigError
 from poel_core.records import Frame
-from poel_core.scene import Scene
 
 from .augment import Jitter, jitter_frame
 from .placements import Mix, Sampler

@@ -20,9 +20,9 @@ cube error median 0.5 cm, 95th percentile 1.4 cm (PyBullet) and 1.9 cm
 from __future__ import annotations
 
 import numpy as np
+from poel_task_tabletop.scene import DEFAULT_SCENE, Scene
 
 from poel_core.records import CameraParams
-from poel_core.scene import DEFAULT_SCENE, Scene
 
 #: Boxes put pixel j on [j, j + 1) (centre j + 0.5); cameras centre pixel j at coordinate j (the
 #: conformance kit compares mask centroids in pixel indices with ``CameraParams.project``).

@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import Scene
 
-from poel_core import kinematics
 from poel_core.records import CameraParams
-from poel_core.scene import Scene
 from poel_core.state import ObjectPose, SimState
 
 #: Table area the objects are drawn from (m), before the visibility test.

@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from poel_task_tabletop.scene import DEFAULT_SCENE, CameraSpec
 
 from poel_core.records import CameraParams, Frame
-from poel_core.scene import DEFAULT_SCENE, CameraSpec
 
 
 def camera(spec: CameraSpec = DEFAULT_SCENE.camera, size: int = 160) -> CameraParams:

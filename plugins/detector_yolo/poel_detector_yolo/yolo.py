@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from poel_task_tabletop.scene import DEFAULT_SCENE, Scene
 
 from poel_core.errors import ConfigError
 from poel_core.records import Detection, Frame
-from poel_core.scene import DEFAULT_SCENE, Scene
 
 from .dataset import render_size
 from .lifting import lift

@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 from poel_detector_oracle import OracleDetector
 from poel_detector_yolo.dataset import class_names, min_pixels, sample_scenes, write_dataset
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import ConfigError
-from poel_core.scene import DEFAULT_SCENE
 
 
 def test_writes_yolo_layout(tmp_path, lend):

@@ -7,8 +7,7 @@ import pytest
 from poel_detector_oracle import mask_box
 from poel_detector_yolo.lifting import camera_centre, lift, pixel_ray, ray_plane
 from poel_detector_yolo.synthetic import camera, render
-
-from poel_core.scene import DEFAULT_SCENE
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 RED = tuple(int(255 * c) for c in DEFAULT_SCENE.cube("red_cube").rgba[:3])
 HALF = np.full(3, 0.025)

@@ -7,9 +7,9 @@ from collections import Counter
 import numpy as np
 from poel_detector_yolo.placements import Mix, Sampler, visible
 from poel_detector_yolo.synthetic import camera
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core import kinematics
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.state import ObjectPose, SimState
 
 

@@ -6,8 +6,7 @@ import numpy as np
 from poel_detector_oracle import mask_box
 from poel_detector_yolo.synthetic import camera, render
 from poel_detector_yolo.tray_search import colour_mask, search_trays
-
-from poel_core.scene import DEFAULT_SCENE
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 COLOURS = {c.name: c.rgba[:3] for c in DEFAULT_SCENE.cubes}
 

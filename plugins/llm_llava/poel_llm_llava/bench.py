@@ -23,11 +23,12 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from poel_task_tabletop.scene import DEFAULT_SCENE
+
 from poel_core.cli.output import table
 from poel_core.errors import ConfigError, PoelError
 from poel_core.interpreter import validate
 from poel_core.options import interpreter_shorthand, resolve_all, split
-from poel_core.scene import DEFAULT_SCENE
 
 from .benchset import KINDS, Case, select
 from .settings import SMOLLM2_ALIAS, Settings

@@ -114,9 +114,9 @@ def test_bench_purpose_set_and_rule_scores():
     """At least 40 purposes, every kind well represented, expected names from the scene; the rule row on all of them."""
     from poel_llm_llava.bench import measure
     from poel_llm_llava.benchset import CASES, KINDS
+    from poel_task_tabletop.scene import DEFAULT_SCENE
 
     from poel_core.registry import create
-    from poel_core.scene import DEFAULT_SCENE
 
     names = {o.name for o in DEFAULT_SCENE.objects}
     assert len(CASES) >= 40 and len({c.purpose for c in CASES}) == len(CASES)

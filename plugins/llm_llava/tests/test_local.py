@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from poel_llm_llava import LlavaInterpreter
 from poel_llm_llava.prompt import encode_image
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import ConfigError, PoelError
 from poel_core.interpreter import validate
 from poel_core.records import Detection, SceneObject
 from poel_core.registry import create
-from poel_core.scene import DEFAULT_SCENE
 
 OBJECTS = list(DEFAULT_SCENE.objects)
 NAMES = {o.name for o in OBJECTS}

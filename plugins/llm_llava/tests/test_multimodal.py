@@ -23,12 +23,12 @@ import pytest
 from poel_llm_llava import LlavaInterpreter, prompt
 from poel_llm_llava.local import LocalChat
 from poel_llm_llava.tiny_mmproj import IMAGE_TOKENS, write_tiny_mmproj
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.cli.main import main
 from poel_core.errors import PoelError
 from poel_core.interpreter import validate
 from poel_core.registry import get_registry
-from poel_core.scene import DEFAULT_SCENE
 
 OBJECTS = list(DEFAULT_SCENE.objects)
 NAMES = tuple(o.name for o in OBJECTS)

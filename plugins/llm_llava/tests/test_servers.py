@@ -12,10 +12,10 @@ import json
 import numpy as np
 import pytest
 from poel_llm_llava import LlavaInterpreter
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import PoelError
 from poel_core.interpreter import validate
-from poel_core.scene import DEFAULT_SCENE
 
 OBJECTS = list(DEFAULT_SCENE.objects)
 NAMES = [o.name for o in OBJECTS]

@@ -8,10 +8,10 @@ import pytest
 from poel_llm_llava.answer import InvalidAnswer, parse_answer
 from poel_llm_llava.prompt import answer_schema, object_views, user_message
 from poel_llm_llava.settings import Settings, smollm2_path
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import ConfigError
 from poel_core.records import Detection
-from poel_core.scene import DEFAULT_SCENE
 
 NAMES = ("red_cube", "green_cube", "blue_cube", "left_box", "right_box")
 

@@ -6,13 +6,13 @@ import pytest
 from poel_llm_rule import RuleInterpreter
 
 from poel_core.records import SceneObject
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.testing import InterpreterConformance, check_interpreter
+from poel_core.testing.checks import REFERENCE_OBJECTS
 
 ALL = ("red_cube", "green_cube", "blue_cube", "left_box", "right_box")
 
 
-def ask(text: str, objects=DEFAULT_SCENE.objects):
+def ask(text: str, objects=REFERENCE_OBJECTS):
     return RuleInterpreter().interpret(text, list(objects))
 
 

@@ -5,7 +5,7 @@ position at the episode start (the robot is not an object, so moving the arm
 alone earns nothing); in imagination the reward is the predicted total
 displacement, differentiable with respect to the features. Training needs
 the episode-start positions in the replay (``initial_positions`` (B, T, N, 3)),
-which :class:`poel_core.methods.InitialPositions` records.
+which :class:`poel_trainer.methods.InitialPositions` records.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 import torch
+from poel_task_tabletop import labels
 
-from poel_core import labels
 from poel_core.reward import RewardContext
 
 from .heads import ObjectHead
@@ -35,7 +35,7 @@ class EnvChange(ObjectHead):
     def targets(self, batch: Mapping[str, Any]) -> np.ndarray:
         """Displacement (B, T, N) in metres since the episode start."""
         if "initial_positions" not in batch:
-            raise KeyError("env_change needs 'initial_positions' in the replay; run it through poel_core.methods "
+            raise KeyError("env_change needs 'initial_positions' in the replay; run it through poel_trainer.methods "
                            "(poel run --method alan), which records them")
         return labels.displacement(batch["object_positions"], batch["initial_positions"])
 

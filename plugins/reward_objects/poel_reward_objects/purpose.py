@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 import torch
+from poel_task_tabletop import labels
 from torch.nn import functional as F
 
-from poel_core import labels
 from poel_core.reward import RewardContext
 
 from .heads import ObjectHead

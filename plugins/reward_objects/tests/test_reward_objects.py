@@ -7,10 +7,10 @@ import pytest
 import torch
 from poel_reward_objects.change import EnvChange
 from poel_reward_objects.purpose import PurposeHead
+from poel_task_tabletop import thresholds as T
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core import thresholds as T
 from poel_core.reward import RewardContext
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.testing import RewardConformance
 from poel_core.testing.checks import REWARD_DIMS
 

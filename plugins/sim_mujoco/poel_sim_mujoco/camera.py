@@ -12,9 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from poel_task_tabletop.scene import CameraSpec
 
 from poel_core.records import CameraParams
-from poel_core.scene import CameraSpec
 
 
 def look_at_axes(spec: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,7 +1,7 @@
 """The tabletop scene as MJCF, generated from the core's scene data.
 
 Nothing here is read from a model file: the arm's bodies sit at the joint
-origins of :data:`poel_core.kinematics.JOINT_ORIGINS` with hinge axes along
+origins of :data:`poel_task_tabletop.kinematics.JOINT_ORIGINS` with hinge axes along
 local z and the limits of :class:`RobotSpec`, so MuJoCo's end effector is
 the core's forward kinematics by construction. The parallel-jaw gripper is
 sized so that the point between its fingertips lies ``EE_OFFSET`` along the
@@ -19,8 +19,8 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from poel_core import kinematics
-from poel_core.scene import BoxSpec, CubeSpec, Scene
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import BoxSpec, CubeSpec, Scene
 
 from .camera import look_at_axes
 

@@ -20,10 +20,10 @@ gl.load_llvm_users_first()  # before mujoco loads OSMesa (at import) or EGL's Me
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from poel_task_tabletop.scene import DEFAULT_SCENE, Scene  # noqa: E402
 
 from poel_core.errors import ConfigError, PoelError  # noqa: E402
 from poel_core.records import CameraParams, Frame  # noqa: E402
-from poel_core.scene import DEFAULT_SCENE, Scene  # noqa: E402
 from poel_core.state import ObjectPose, SimState  # noqa: E402
 
 from .camera import camera_params  # noqa: E402

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_task_tabletop import thresholds as T
+from poel_task_tabletop.env import TabletopEnv
+from poel_task_tabletop.goals import get_goal, goal_suite
+from poel_task_tabletop.scene import DEFAULT_SCENE
+from poel_task_tabletop.scripted import attempt
 
 import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
-from poel_core import thresholds as T
-from poel_core.env import TabletopEnv
-from poel_core.goals import get_goal, goal_suite
-from poel_core.scene import DEFAULT_SCENE
-from poel_core.scripted import attempt
 from poel_core.state import SimState
 
 
@@ -53,7 +53,7 @@ def test_near_object_start(env, obj):
 
 
 def test_lifting_label_fires_while_carrying(env):
-    from poel_core.scripted import ScriptedController, plan_for
+    from poel_task_tabletop.scripted import ScriptedController, plan_for
 
     goal = get_goal("place_blue_left_box_over")
     env.reset(seed=0)

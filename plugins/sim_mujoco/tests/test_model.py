@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 from poel_sim_mujoco import mjcf
 from poel_sim_mujoco.camera import camera_params, look_at_axes
-
-from poel_core import kinematics
-from poel_core.scene import DEFAULT_SCENE
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from poel_sim_mujoco import MujocoSimulator
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.testing import SimulatorConformance
 
-from poel_core import kinematics
 from poel_core.errors import ConfigError
-from poel_core.testing import SimulatorConformance
 from poel_core.testing.checks import check_control_moves_arm
 
 

@@ -10,8 +10,7 @@ import math
 from dataclasses import dataclass
 
 import pybullet_data
-
-from poel_core.scene import BoxSpec, CubeSpec, Scene
+from poel_task_tabletop.scene import BoxSpec, CubeSpec, Scene
 
 from ._pybullet import p
 

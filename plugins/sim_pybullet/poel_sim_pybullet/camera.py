@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from poel_task_tabletop.scene import CameraSpec
 
 from poel_core.records import CameraParams
-from poel_core.scene import CameraSpec
 
 from ._pybullet import p
 

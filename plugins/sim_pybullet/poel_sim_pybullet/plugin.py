@@ -23,9 +23,6 @@ def _make(**options: object):
 
 @hookimpl
 def poel_simulators():
-    from poel_core.env import register
-
-    register()  # poel/Tabletop-v0 is usable as soon as a simulator plugin is loaded
     return [
         SimulatorBackend(
             "pybullet",

@@ -12,11 +12,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from poel_task_tabletop import kinematics
+from poel_task_tabletop.scene import DEFAULT_SCENE, Scene
 
-from poel_core import kinematics
 from poel_core.errors import ConfigError
 from poel_core.records import CameraParams, Frame
-from poel_core.scene import DEFAULT_SCENE, Scene
 from poel_core.state import ObjectPose, SimState
 
 from . import gripper

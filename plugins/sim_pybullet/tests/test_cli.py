@@ -6,9 +6,9 @@ import json
 
 import numpy as np
 from PIL import Image
+from poel_task_tabletop.goals import goal_suite
 
 from poel_core.cli import main
-from poel_core.goals import goal_suite
 
 
 def test_goals_render_writes_every_goal_and_a_sheet(tmp_path, capsys):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from poel_sim_pybullet.plugin import CAPABILITIES
+from poel_task_tabletop.testing import SimulatorConformance
 
 from poel_core.registry import create, get_registry
-from poel_core.testing import SimulatorConformance
 
 
 @pytest.fixture(scope="module")

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from poel_task_tabletop import success
+from poel_task_tabletop import thresholds as T
+from poel_task_tabletop.env import TabletopEnv
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
-from poel_core import success
-from poel_core import thresholds as T
-from poel_core.env import TabletopEnv
 from poel_core.errors import ConfigError
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.state import SimState
 
 
@@ -177,8 +177,8 @@ def test_fallen_cube_is_put_back(env):
 
 def test_reset_forgets_a_contact_rich_episode():
     """After grasping and placing a cube, reset gives exactly what a fresh environment gives."""
-    from poel_core.goals import get_goal
-    from poel_core.scripted import attempt
+    from poel_task_tabletop.goals import get_goal
+    from poel_task_tabletop.scripted import attempt
 
     used, fresh = TabletopEnv("pybullet", obs_mode="state"), TabletopEnv("pybullet", obs_mode="state")
     try:

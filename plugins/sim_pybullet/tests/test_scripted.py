@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from poel_core import success
-from poel_core.env import TabletopEnv
-from poel_core.goals import get_goal, goal_suite
-from poel_core.scripted import attempt
+from poel_task_tabletop import success
+from poel_task_tabletop.env import TabletopEnv
+from poel_task_tabletop.goals import get_goal, goal_suite
+from poel_task_tabletop.scripted import attempt
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +27,8 @@ def test_one_goal_per_category(env, name):
 
 def test_grasped_cube_is_lifted_and_held(env):
     """Mid-carry, the cube is lifted (the purpose label fires) and stays between the fingers."""
-    from poel_core.scripted import ScriptedController, plan_for
+    from poel_task_tabletop.scripted import ScriptedController, plan_for
+
     from poel_core.state import SimState
 
     goal = get_goal("place_green_right_box_over")

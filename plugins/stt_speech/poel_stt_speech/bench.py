@@ -30,9 +30,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from poel_task_tabletop.scene import DEFAULT_SCENE
+
 from poel_core.errors import ConfigError, PoelError
 from poel_core.registry import get_registry
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 from . import audio as audio_io

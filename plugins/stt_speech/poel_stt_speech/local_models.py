@@ -16,9 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from poel_task_tabletop.scene import DEFAULT_SCENE
+
 from poel_core.errors import ConfigError, MissingDependencyError, PoelError
 from poel_core.records import Purpose
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 from . import audio as audio_io

@@ -9,8 +9,8 @@ import pytest
 from poel_stt_speech.automaton import WordDFA
 from poel_stt_speech.grammar import grammar_words, jsgf, lexicon, rules, words_of
 from poel_stt_speech.phrases import load_phrases
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 LEX = lexicon(scene_vocabulary(DEFAULT_SCENE.objects))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from poel_stt_speech.phrases import load_distractors, load_free_phrases, load_phrases
 from poel_stt_speech.purpose_check import check
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 VOCAB = scene_vocabulary(DEFAULT_SCENE.objects)

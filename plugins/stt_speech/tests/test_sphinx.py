@@ -8,11 +8,11 @@ from poel_stt_speech.grammar import words_of
 from poel_stt_speech.metrics import edit_distance
 from poel_stt_speech.phrases import load_distractors, load_phrases
 from poel_stt_speech.sphinx import SphinxSpeech
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import ConfigError, PoelError
 from poel_core.records import Purpose, SceneObject
 from poel_core.registry import create, get_registry
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import SpeechToText, scene_vocabulary
 
 PHRASES = load_phrases()

@@ -31,10 +31,10 @@ from typing import Any
 from poel_stt_speech import audio as audio_io
 from poel_stt_speech.grammar import words_of
 from poel_stt_speech.purpose_check import check
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import ConfigError, PoelError
 from poel_core.records import Purpose
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 from . import model as model_files

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from poel_stt_speech.grammar import STANDALONE, lexicon
+from poel_task_tabletop.goals import goal_suite
 
-from poel_core.goals import goal_suite
 from poel_core.speech import PURPOSE_ACTIONS, PURPOSE_EXCLUSIONS, PURPOSE_PLACEMENTS
 
 #: The verbs a goal category is reached by: what a user asks for to get those goals learned.

@@ -7,10 +7,10 @@ import subprocess
 import pytest
 from poel_stt_speech import audio
 from poel_stt_speech.synth import Voice, noise
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import PoelError
 from poel_core.registry import create
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import SpeechToText
 
 VOICE = Voice("en-us")

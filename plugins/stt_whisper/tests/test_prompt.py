@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from poel_stt_whisper.prompt import goal_verbs, hotwords, initial_prompt
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.records import SceneObject
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 

@@ -1,0 +1,162 @@
+"""``poel goals render`` and ``poel goals verify``: goal images and the scripted proof of the suite.
+
+Both work on any simulator backend: rendering needs only ``set_state`` and
+``render``, verifying only the Gymnasium environment, so a new physics
+engine gets them for free.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from poel_core.cli import output
+from poel_core.errors import ConfigError
+from poel_core.registry import Command, get_registry
+from poel_task_tabletop.goals import Goal, get_goal, goal_suite
+
+#: ``goals verify`` on the full suite passes when at least this many goals succeed.
+REQUIRED_SUCCESSES = 22
+SHEET_COLUMNS = 6
+
+
+def commands() -> list[Command]:
+    return [
+        Command("goals list", "list the 24 evaluation goals", _list_args, _list, "tabletop"),
+        Command("goals render", "render the 24 goal images and a labelled contact sheet", _render_args, _render,
+                "tabletop"),
+        Command("goals verify", "prove the goals achievable with a scripted ground-truth controller", _verify_args,
+                _verify, "tabletop"),
+    ]
+
+
+def _list_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _list(args: argparse.Namespace) -> int:
+    goals = goal_suite()
+    if args.json:
+        print(json.dumps([{"goal": g.name, "category": g.category, "object": g.object, "box": g.box,
+                           "target_xy": g.target_xy, "joints": list(g.joints), "description": g.description}
+                          for g in goals], indent=2))
+    else:
+        print(output.table(["goal", "category", "object", "description"],
+                           [[g.name, g.category, g.object or "-", g.description] for g in goals]))
+    return 0
+
+
+def _selected(names: list[str]) -> tuple[Goal, ...]:
+    return tuple(get_goal(n) for n in names) if names else goal_suite()
+
+
+# ---------------------------------------------------------------- render
+def _render_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("-o", "--output", required=True, help="directory for the PNG files")
+    p.add_argument("--size", type=int, default=None, help="image side in pixels (default: the scene camera's)")
+    p.add_argument("--scale", type=int, default=3, help="upscaling of each tile in the contact sheet (default: 3)")
+    p.add_argument("--goal", action="append", default=[], help="render only this goal (repeatable)")
+    p.add_argument("--json", action="store_true", help="print the written files as JSON")
+
+
+def render_goal_images(sim, goals: tuple[Goal, ...], size: int | None = None) -> dict[str, np.ndarray]:
+    """Goal name -> RGB (H, W, 3) uint8 of the scene set to the goal's target state."""
+    images = {}
+    for goal in goals:
+        sim.set_state(goal.target_state(sim.scene))
+        images[goal.name] = sim.render(size, size).rgb
+    sim.reset()
+    return images
+
+
+def contact_sheet(images: dict[str, np.ndarray], goals: tuple[Goal, ...], scale: int = 3,
+                  columns: int = SHEET_COLUMNS):
+    """A PIL image: every goal image upscaled ``scale`` times, in a grid, its name and category below it."""
+    from PIL import Image, ImageDraw
+
+    h, w = next(iter(images.values())).shape[:2]
+    tw, th = w * scale, h * scale
+    label_h, pad = 26, 6
+    rows = -(-len(goals) // columns)
+    sheet = Image.new("RGB", (columns * (tw + pad) + pad, rows * (th + label_h + pad) + pad), "white")
+    draw = ImageDraw.Draw(sheet)
+    for i, goal in enumerate(goals):
+        x = pad + (i % columns) * (tw + pad)
+        y = pad + (i // columns) * (th + label_h + pad)
+        tile = Image.fromarray(images[goal.name]).resize((tw, th), Image.NEAREST)
+        sheet.paste(tile, (x, y))
+        draw.text((x, y + th + 2), goal.name, fill="black")
+        draw.text((x, y + th + 13), goal.category, fill=(90, 90, 90))
+    return sheet
+
+
+def _render(args: argparse.Namespace) -> int:
+    from PIL import Image
+
+    out = Path(args.output)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create output directory {str(out)!r}: {exc}", "choose a writable path") from None
+    goals = _selected(args.goal)
+    registry = get_registry()
+    if "set_state" not in registry.get("simulator", args.sim).capabilities:
+        raise ConfigError(f"simulator {args.sim!r} cannot set a full state, so it cannot show goal states",
+                          "use a backend with the set_state capability (see 'poel plugins')")
+    sim = registry.create("simulator", args.sim)
+    try:
+        images = render_goal_images(sim, goals, args.size)
+    finally:
+        sim.close()
+    written = []
+    for goal in goals:
+        path = out / f"{goal.name}.png"
+        Image.fromarray(images[goal.name]).save(path)
+        written.append(str(path))
+    sheet_path = out / "contact_sheet.png"
+    contact_sheet(images, goals, args.scale).save(sheet_path)
+    if args.json:
+        print(json.dumps({"sim": args.sim, "images": written, "contact_sheet": str(sheet_path)}, indent=2))
+    else:
+        print(f"wrote {len(written)} goal images and {sheet_path}")
+    return 0
+
+
+# ---------------------------------------------------------------- verify
+def _verify_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("--goal", action="append", default=[], help="verify only this goal (repeatable)")
+    p.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
+    p.add_argument("--require", type=int, default=None,
+                   help=f"successes needed for exit code 0 (default: {REQUIRED_SUCCESSES} of the full suite, "
+                        "or every selected goal)")
+    p.add_argument("--json", action="store_true", help="print JSON: a list of {goal, category, object, success}")
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from poel_task_tabletop.env import TabletopEnv
+    from poel_task_tabletop.scripted import attempt
+
+    goals = _selected(args.goal)
+    env = TabletopEnv(args.sim, obs_mode="state")
+    try:
+        results = [attempt(env, g, seed=args.seed) for g in goals]
+    finally:
+        env.close()
+    n_ok = sum(r.success for r in results)
+    required = args.require
+    if required is None:
+        required = REQUIRED_SUCCESSES if len(goals) == len(goal_suite()) else len(goals)
+    if args.json:
+        print(json.dumps([{"goal": r.goal, "category": r.category, "object": r.object, "success": r.success}
+                          for r in results], indent=2))
+    else:
+        rows = [[r.goal, r.category, r.object or "-", "yes" if r.success else "NO", r.plan_steps] for r in results]
+        print(output.table(["goal", "category", "object", "success", "steps"], rows))
+        print(f"{n_ok}/{len(results)} goals achieved on {args.sim} (need {required}; "
+              f"episode length {env.episode_length} steps)")
+    return 0 if n_ok >= required else 1

@@ -1,0 +1,1 @@
+"""The trainer's commands, one module per group."""

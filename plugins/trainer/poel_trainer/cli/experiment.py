@@ -1,0 +1,218 @@
+"""``poel experiment`` (a grid of runs on Ray), ``poel plot`` (figures and tables from run directories),
+``poel export`` (a run's results, without replay or checkpoints, as files to commit) and ``poel diagnose``
+(what a run's replay says about its purpose labels and focus).
+
+A grid finished across several sessions: give the same ``--export DIR``
+(e.g. ``docs/results/<grid-name>``) on every ``poel experiment`` call. A run
+whose export holds an evaluation at its final step is skipped; a run whose
+live directory (under ``--root``) holds a checkpoint is resumed; each run
+that finishes is exported to ``DIR/<run name>`` at once, and the tables and
+figures are written to ``DIR`` from the exported results. Commit ``DIR``.
+A run cut short without a live checkpoint (a fresh clone) starts again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from poel_core.cli import output
+from poel_core.errors import ConfigError
+from poel_core.registry import Command
+
+if TYPE_CHECKING:
+    from ..experiment.grid import GridRun
+
+
+def commands() -> list[Command]:
+    return [
+        Command("experiment", "run the paper's comparison grid as Ray tasks, then tables and plots",
+                _exp_args, _experiment, "trainer"),
+        Command("plot", "Figure-2 style success curves, a focus plot and a results table from run directories",
+                _plot_args, _plot, "trainer"),
+        Command("export", "copy runs' results (run.json, purpose, evaluations, downsampled metrics) to a directory",
+                _export_args, _export, "trainer"),
+        Command("diagnose", "how often the purpose labels fire in a run's replay, and where its explorer spends "
+                "its time", _diagnose_args, _diagnose, "trainer"),
+    ]
+
+
+def _exp_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--grid", default="paper", help="grid name (default: paper)")
+    p.add_argument("--root", default=None, help="directory for the runs (default: runs/<grid>-<config>)")
+    p.add_argument("--sim", default="pybullet")
+    p.add_argument("--agent", default="lexa")
+    p.add_argument("--config", default="cpu", help="agent preset (default: cpu)")
+    p.add_argument("--steps", type=int, default=None, help="env steps per run (default: the preset's)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3)")
+    p.add_argument("--lexa-seeds", type=int, default=9, help="seeds for LEXA (default: 9)")
+    p.add_argument("--only", default="", help="comma-separated entries: poel-blue, poel-green, alan, lexa, "
+                   "poel-blue-rewards-only, poel-blue-starts-only")
+    p.add_argument("--ablations", action="store_true",
+                   help="also run POEL's ablations (poel-blue-rewards-only, poel-blue-starts-only)")
+    p.add_argument("--detector", default="oracle")
+    p.add_argument("--interpreter", default="rule")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override or backend option (sim.KEY, detector.KEY, interpreter.KEY) for every run")
+    p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
+    p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
+    p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
+    p.add_argument("--device", default="cpu", help="cpu or cuda, for every run (default: cpu)")
+    p.add_argument("--export", default=None, metavar="DIR",
+                   help="results directory to commit, e.g. docs/results/<grid-name>: runs complete there are "
+                   "skipped, finished runs are exported there, tables and figures are written there; "
+                   "give the same DIR on every call")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from ..experiment import GRIDS
+    from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.export import export_run
+    from ..experiment.grid import export_dir
+    from ..experiment.plots import figure2, focus_plot
+    from ..experiment.ray_runner import run_grid
+    from ..experiment.results import collect, results_table, table_markdown, write_tables
+
+    if args.grid not in GRIDS:
+        raise ConfigError(f"unknown grid {args.grid!r}", f"choose one of: {', '.join(GRIDS)}")
+    if args.seeds < 1 or args.lexa_seeds < 0:
+        raise ConfigError("--seeds must be >= 1 and --lexa-seeds >= 0", "e.g. --seeds 3 --lexa-seeds 9")
+    root = args.root or f"runs/{args.grid}-{args.config}"
+    only = [o.strip() for o in args.only.split(",") if o.strip()]
+    runs = GRIDS[args.grid](root, sim=args.sim, preset=args.config, steps=args.steps, seeds=args.seeds,
+                            lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
+                            interpreter=args.interpreter, agent=args.agent, device=args.device,
+                            ablations=args.ablations)
+    if runs:
+        runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
+    if args.dry_run:
+        print(output.table(["label", "seed", "run directory", "status"],
+                           [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))
+        return 0
+    Path(root).mkdir(parents=True, exist_ok=True)
+    (Path(root) / "grid.json").write_text(json.dumps([r.to_dict() for r in runs], indent=2))
+
+    def export(run: GridRun, row: dict[str, Any]) -> None:
+        """Export a run the moment it finishes, so a session cut short keeps every finished run."""
+        if args.export is not None and (row["status"] == "done" or row.get("complete") == "live"):
+            row["exported"] = export_run(run.spec.logdir, export_dir(run, args.export))["to"]
+
+    status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
+                      progress=not args.json, export=args.export, on_done=export)
+    results = [str(export_dir(run, args.export)) if args.export is not None else run.spec.logdir
+               for run, row in zip(runs, status, strict=True) if row["status"] != "failed"]
+    out_dir = Path(args.export) if args.export is not None else Path(root)
+    groups = collect(results)
+    rows = results_table(groups)
+    files = write_tables(rows, out_dir / "results")
+    figs = [figure2(groups, out_dir / "figure2.png"), focus_plot(groups, out_dir / "focus.png")]
+    diffs = []
+    if any(group[0]["method"] == "lexa" for group in groups.values()) and len(groups) > 1:
+        diffs = compare(groups, "lexa")
+        files += write_compare(diffs, out_dir / "results_vs_lexa")
+    failed = [s for s in status if s["status"] == "failed"]
+    if args.json:
+        print(json.dumps({"runs": status, "table": rows, "compare": diffs, "files": [str(f) for f in files + figs]},
+                         indent=2, default=list))
+    else:
+        print(table_markdown(rows))
+        if diffs:
+            print("\n" + compare_markdown(diffs))
+        print("\nwrote: " + ", ".join(str(f) for f in files + figs))
+        for s in failed:
+            print(f"FAILED {s['logdir']}: {s['error']}")
+    return 1 if failed else 0
+
+
+def _dry_status(run: GridRun, export: str | None) -> str:
+    """What ``poel experiment`` would do with one run: skip it, resume it, or start it."""
+    from ..experiment.grid import completed_in, export_dir
+
+    where = completed_in(run, export)
+    if where == "live":
+        return "complete"
+    if where == "export":
+        return f"complete in {export_dir(run, export)}"
+    if (Path(run.spec.logdir) / "checkpoints").is_dir() and any((Path(run.spec.logdir) / "checkpoints").iterdir()):
+        return "resume from checkpoint"
+    return "to run"
+
+
+def _plot_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="run directories, live or exported by 'poel export' (seeds of one "
+                   "method are grouped by label)")
+    p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
+    p.add_argument("--focus", default=None, help="also write the focus plot here")
+    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables")
+    p.add_argument("--compare", default=None, metavar="BASELINE",
+                   help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
+                   "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.plots import figure2, focus_plot
+    from ..experiment.results import collect, results_table, table_markdown, write_tables
+
+    groups = collect(args.runs)
+    diffs = compare(groups, args.compare) if args.compare else None  # a bad baseline fails before any file
+    out = [figure2(groups, args.output)]
+    if args.focus:
+        out.append(focus_plot(groups, args.focus))
+    rows = results_table(groups)
+    if args.table:
+        out += write_tables(rows, args.table)
+    print(table_markdown(rows))
+    if diffs is not None:
+        if args.table:
+            out += write_compare(diffs, f"{args.table}_vs_{_slug(args.compare)}")
+        print("\n" + compare_markdown(diffs))
+    print("\nwrote: " + ", ".join(str(f) for f in out))
+    return 0
+
+
+def _slug(name: str) -> str:
+    """A baseline label as a file-name part: ``poel [blue_cube]`` -> ``poel_blue_cube``."""
+    return "_".join("".join(c if c.isalnum() or c == "_" else " " for c in name).split())
+
+
+def _export_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="run directories written by 'poel run' or 'poel experiment'")
+    p.add_argument("--to", required=True, metavar="DIR", help="each run goes to DIR/<run directory name>")
+    p.add_argument("--max-rows", type=int, default=500, help="metrics.jsonl rows kept at most (default: 500)")
+    p.add_argument("--json", action="store_true", help="print what was written as JSON")
+
+
+def _export(args: argparse.Namespace) -> int:
+    from ..experiment.export import export_runs
+
+    if args.max_rows < 2:
+        raise ConfigError("--max-rows must be at least 2", "e.g. --max-rows 500")
+    done = export_runs(args.runs, args.to, args.max_rows)
+    if args.json:
+        print(json.dumps(done, indent=2))
+        return 0
+    print(output.table(["run", "exported to", "evals", "last eval", "metrics rows"],
+                       [[d["run"], d["to"], d["evals"], d["last_eval"], f"{d['metrics_kept']}/{d['metrics_rows']}"]
+                        for d in done]))
+    return 0
+
+
+def _diagnose_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("runs", nargs="+", help="live run directories (with replay/), e.g. runs/grid/poel-blue-s0")
+    p.add_argument("--json", action="store_true", help="print a JSON list, one object per run")
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from ..experiment.diagnose import diagnose, render
+
+    found = [diagnose(r) for r in args.runs]  # every run checked before anything is printed
+    if args.json:
+        print(json.dumps(found, indent=2))
+    else:
+        print("\n\n".join(render(d) for d in found))
+    return 0

@@ -1,0 +1,237 @@
+"""Read run directories back into curves and tables (mean +- standard error across seeds)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from poel_core.errors import PoelError
+
+#: Objects of the focus columns: fraction of explorer steps with the end effector within 15 cm.
+FOCUS_OBJECTS = ("red_cube", "green_cube", "blue_cube")
+
+#: The columns of the results table (the paper's goal groups).
+TABLE_GROUPS = ("posture", "reaching/blue", "reaching/green", "pushing/blue", "pushing/green",
+                "pick_place/blue", "pick_place/green", "all")
+
+
+def run_label(meta: dict[str, Any]) -> str:
+    """``poel [blue_cube]``, ``alan``, ``lexa``: method plus relevant objects."""
+    method = meta["config"].get("method", {})
+    name = method.get("name") or meta.get("agent", "run")
+    if meta.get("agent") == "random":
+        name = "random"
+    relevant = method.get("relevant") or []
+    return f"{name} [{', '.join(relevant)}]" if relevant else name
+
+
+def eval_groups(data: dict[str, Any]) -> dict[str, float]:
+    """Success per goal group of one evaluation file, as means of its per-goal means.
+
+    An evaluation with several episodes per goal stores each goal's mean;
+    the groups are recomputed from those (not from single episodes), so a run
+    evaluated with ``run.eval_episodes=3`` weighs every goal equally. Files
+    without per-goal results (or naming goals this scene lacks) keep their
+    stored ``categories``.
+    """
+    from poel_core.task import get_task
+
+    from ..run.evaluate import summarise
+
+    goals = data.get("goals") or {}
+    suite = get_task().goals()
+    if not goals or not set(goals) <= {g.name for g in suite}:
+        return dict(data["categories"])
+    return summarise({k: float(v) for k, v in goals.items()}, suite)
+
+
+def focus_segments(rows: Sequence[dict[str, Any]]) -> list[int]:
+    """Indices of the rows that end a focus-counting segment of a metrics log.
+
+    :class:`poel_trainer.methods.FocusMetrics` counts from the start of its
+    process, so a resumed run starts counting again from zero; the rows where
+    ``focus/explorer_steps`` drops mark a resume. The last row of each
+    segment holds that segment's totals.
+    """
+    ends: list[int] = []
+    last: tuple[int, float] | None = None
+    for i, row in enumerate(rows):
+        steps = row.get("focus/explorer_steps")
+        if steps is None:
+            continue
+        if last is not None and steps < last[1]:
+            ends.append(last[0])
+        last = (i, float(steps))
+    if last is not None:
+        ends.append(last[0])
+    return ends
+
+
+def focus_rows(rows: Sequence[dict[str, Any]]) -> list[int]:
+    """Indices of every row the whole-run focus metrics depend on.
+
+    Per segment: the latest row holding each ``focus/`` key (what
+    :func:`focus_from_rows` reads) and the first row holding
+    ``focus/explorer_steps`` (the drop that marks the segment's start).
+    A log reduced to a superset of these rows yields the same focus metrics.
+    """
+    keep: set[int] = set()
+    start = 0
+    for end in focus_segments(rows):
+        latest: dict[str, int] = {}
+        first = None
+        for i in range(start, end + 1):
+            for key in rows[i]:
+                if key.startswith("focus/"):
+                    latest[key] = i
+            if first is None and "focus/explorer_steps" in rows[i]:
+                first = i
+        keep |= set(latest.values()) | ({first} if first is not None else set())
+        start = end + 1
+    return sorted(keep)
+
+
+def focus_from_rows(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Whole-run focus metrics from a metrics log, across resumes.
+
+    Fractions (``near``, ``touch``) are combined weighted by each segment's
+    explorer steps, counts (``lifts``, ``explorer_steps``) are summed, and
+    ``near_episode`` is the latest value. A segment's last row may lack a
+    fraction when its last episode was an achiever one; the latest earlier
+    value of that segment is used, which covers the same explorer steps.
+    """
+    ends = focus_segments(rows)
+    if not ends:
+        return {}
+    segments: list[dict[str, float]] = []
+    start = 0
+    for end in ends:
+        seg: dict[str, float] = {}
+        for row in rows[start:end + 1]:
+            seg |= {k: float(v) for k, v in row.items() if k.startswith("focus/")}
+        segments.append(seg)
+        start = end + 1
+    total = sum(seg.get("focus/explorer_steps", 0.0) for seg in segments)
+    out: dict[str, float] = {"focus/explorer_steps": total}
+    keys = sorted({k for seg in segments for k in seg} - {"focus/explorer_steps"})
+    for key in keys:
+        have = [seg for seg in segments if key in seg]
+        if key.endswith(("/near", "/touch")):
+            weight = sum(seg.get("focus/explorer_steps", 0.0) for seg in have)
+            out[key] = (sum(seg[key] * seg.get("focus/explorer_steps", 0.0) for seg in have) / weight
+                        if weight else have[-1][key])
+        elif key.endswith("/lifts"):
+            out[key] = sum(seg[key] for seg in have)
+        else:
+            out[key] = have[-1][key]
+    return out
+
+
+def load_run(path: str | Path) -> dict[str, Any]:
+    """One run: label, evaluation curve (step -> group success) and whole-run focus metrics.
+
+    Works on a live run directory and on one exported by ``poel export``
+    alike: both hold ``run.json``, ``eval/step_*.json`` and ``metrics.jsonl``.
+    """
+    from ..run.metrics import read
+
+    path = Path(path)
+    if not (path / "run.json").exists():
+        raise PoelError(f"{path} is not a run directory (no run.json)",
+                        "pass directories written by 'poel run' or 'poel export'")
+    meta = json.loads((path / "run.json").read_text())
+    curve = []
+    episodes = []
+    for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
+        data = json.loads(f.read_text())
+        curve.append((int(data["step"]), eval_groups(data)))
+        episodes.append(int(data.get("episodes", 1)))
+    method = meta["config"].get("method", {})
+    return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,
+            "focus": focus_from_rows(read(path / "metrics.jsonl")),
+            "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
+            "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0}
+
+
+def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
+    """Runs grouped by label (one group = one method, its seeds)."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for p in paths:
+        run = load_run(p)
+        groups.setdefault(run["label"], []).append(run)
+    return groups
+
+
+def mean_se(values: Sequence[float]) -> tuple[float, float]:
+    arr = np.asarray(values, dtype=float)
+    if arr.size == 0:
+        return float("nan"), float("nan")
+    se = float(arr.std(ddof=1) / np.sqrt(arr.size)) if arr.size > 1 else 0.0
+    return float(arr.mean()), se
+
+
+def results_table(groups: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Final success per goal group per method: rows of {method, seeds, group: (mean, se)}."""
+    rows = []
+    for label, runs in groups.items():
+        finals = [r["curve"][-1][1] for r in runs if r["curve"]]
+        row: dict[str, Any] = {"method": label, "seeds": len(finals),
+                               "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0),
+                               "episodes": min((r["eval_episodes"] for r in runs if r["curve"]), default=0)}
+        for g in TABLE_GROUPS:
+            row[g] = mean_se([f[g] for f in finals if g in f])
+        for cube in FOCUS_OBJECTS:
+            row[f"near {cube}"] = mean_se([r["focus"][f"focus/{cube}/near"] for r in runs
+                                           if f"focus/{cube}/near" in r["focus"]])
+        rows.append(row)
+    return rows
+
+
+def _columns() -> list[str]:
+    return [*TABLE_GROUPS, *(f"near {c}" for c in FOCUS_OBJECTS)]
+
+
+def _cell(value: tuple[float, float], digits: int) -> str:
+    return f"{value[0]:.{digits}f} ± {value[1]:.{digits}f}" if np.isfinite(value[0]) else "-"
+
+
+def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """Success per goal group (with evaluation episodes per goal), then exploration focus."""
+    out = []
+    for cols, digits, success in ((list(TABLE_GROUPS), 2, True), ([f"near {c}" for c in FOCUS_OBJECTS], 3, False)):
+        head = ["method", "seeds", "steps", *(["episodes/goal"] if success else []), *cols]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in rows:
+            cells = [r["method"], str(r["seeds"]), str(r["steps"]), *([str(r["episodes"])] if success else [])]
+            cells += [_cell(r[c], digits) for c in cols]
+            lines.append("| " + " | ".join(cells) + " |")
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
+
+
+def table_csv(rows: Sequence[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["method", "seeds", "steps", "episodes"] + [f"{g} {s}" for g in _columns() for s in ("mean", "se")])
+    for r in rows:
+        w.writerow([r["method"], r["seeds"], r["steps"], r["episodes"]]
+                   + [f"{x:.4f}" for g in _columns() for x in r[g]])
+    return buf.getvalue()
+
+
+def write_tables(rows: Sequence[dict[str, Any]], out_stem: str | Path) -> list[Path]:
+    """``<stem>.md``, ``<stem>.csv`` and ``<stem>.json``."""
+    stem = Path(out_stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    files = [stem.with_suffix(".md"), stem.with_suffix(".csv"), stem.with_suffix(".json")]
+    files[0].write_text(table_markdown(rows) + "\n")
+    files[1].write_text(table_csv(rows))
+    files[2].write_text(json.dumps([{k: (list(v) if isinstance(v, tuple) else v) for k, v in r.items()}
+                                    for r in rows], indent=2))
+    return files

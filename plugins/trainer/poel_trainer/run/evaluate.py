@@ -1,0 +1,160 @@
+"""Goal evaluation: the achiever on the 24 goals, scored at the final step of each episode.
+
+The goal is shown as an observation of the goal's target state (an image in
+``pixels`` mode, proprioception and object poses in ``state`` mode), taken by
+putting the simulator in that state; the episode then starts from the arm's
+home pose. Success is the core's ground-truth test on the final state (the
+LEXA metric), averaged per goal, then per category and per colour.
+
+Frames are rendered only when a :class:`Recorder` asks for them: the
+evaluation itself runs in the config's observation mode (``state`` for
+speed), and a recorder gets, per episode, the goal image, the final frame
+and, for the episodes it wants filmed, every frame (the simulator's
+``render`` at the recorder's size; rendering never steps the physics, so
+results are the same with or without one).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from poel_core.errors import ConfigError
+from poel_core.state import SimState
+from poel_core.task import get_task
+
+#: A goal of the task (see :mod:`poel_core.task`): ``name``, ``category``, ``object``, ``target_state``, ``success``.
+Goal = Any
+
+
+@dataclass
+class EpisodeMedia:
+    """What a recorder receives for one evaluation episode."""
+
+    goal: str
+    category: str
+    episode: int
+    success: bool
+    goal_image: np.ndarray  # (H, W, 3) uint8: the scene in the goal's target state
+    frames: np.ndarray  # (T, H, W, 3) uint8: every frame from the start (T = steps + 1), or only the final one
+
+
+class Recorder(Protocol):
+    """Asks for frames of chosen evaluation episodes and receives them."""
+
+    size: int | None  # frame side in pixels (None: the scene camera's)
+
+    def film(self, goal_index: int, goal: Goal, episode: int) -> bool:
+        """True to receive every frame of this episode (otherwise only its final frame)."""
+        ...
+
+    def add(self, media: EpisodeMedia) -> None: ...
+
+
+def render_frame(env: Any, size: int | None = None) -> np.ndarray:
+    """The scene camera's RGB image (H, W, 3) uint8, through the simulator (any observation mode)."""
+    return np.array(env.sim.render(size, size).rgb, dtype=np.uint8)
+
+
+def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
+    """The observation the env gives in the goal's target state."""
+    obs, _ = env.reset(options={"init": "state", "state": goal.target_state(env.scene)})
+    return {k: np.array(v) for k, v in obs.items()}
+
+
+def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np.ndarray], seed: int,
+                     action_repeat: int = 1, start: str | None = None, frames: list[np.ndarray] | None = None,
+                     film: bool = False, size: int | None = None) -> bool:
+    """One evaluation episode; True when the final state achieves ``goal``.
+
+    ``start``: None for the arm's home pose (the goal suite's start), or an
+    object name for a start near it (to measure what near-object starts,
+    POEL's and ALAN*'s training starts, do to the achiever). ``frames``: a
+    list that receives rendered frames at ``size``: every frame after each
+    action (and the first) when ``film``, else only the final one.
+    """
+    obs, info = env.reset(seed=seed, options={"init": "near", "object": start} if start else None)
+    if frames is not None and film:
+        frames.append(render_frame(env, size))
+    state = None
+    for _ in range(env.episode_length):
+        action, state = agent.act(obs, state, mode="eval", goal=goal_obs)
+        for _ in range(action_repeat):
+            obs, _, _, truncated, info = env.step(action)
+            if truncated:
+                break
+        if frames is not None and film:
+            frames.append(render_frame(env, size))
+        if truncated:
+            break
+    if frames is not None and not film:
+        frames.append(render_frame(env, size))
+    return bool(goal.success(SimState.from_dict(info["state"]), env.scene))
+
+
+def group_of(goal: Goal) -> str:
+    """``posture`` or ``<category>/<colour>`` (reaching, pushing and pick-and-place per cube colour)."""
+    if goal.object is None:
+        return goal.category
+    return f"{goal.category}/{goal.object.split('_')[0]}"
+
+
+def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal]) -> dict[str, float]:
+    """Mean success per category and per category x colour."""
+    out: dict[str, float] = {}
+    by_name = {g.name: g for g in goals}
+    groups: dict[str, list[float]] = {}
+    for name, value in per_goal.items():
+        g = by_name[name]
+        groups.setdefault(g.category, []).append(value)
+        if g.object is not None:
+            groups.setdefault(group_of(g), []).append(value)
+    order = [k for c in get_task().categories for k in [c] + sorted(g for g in groups if g.startswith(c + "/"))]
+    for key in order:
+        if key in groups:
+            out[key] = float(np.mean(groups[key]))
+    out["all"] = float(np.mean(list(per_goal.values()))) if per_goal else 0.0
+    return out
+
+
+def select_goals(scene: Any, names: Iterable[str] = ()) -> list[Goal]:
+    """The goals of the suite named in ``names`` (all when empty); a name that is no goal is an error."""
+    if isinstance(names, str):
+        raise ConfigError(f"run.eval_goals is the string {names!r}, not a list of goal names",
+                          'write a JSON list, e.g. run.eval_goals=["posture_home","reach_blue"]')
+    wanted = set(names)
+    suite = get_task().goals(scene)
+    unknown = sorted(wanted - {g.name for g in suite})
+    if unknown:
+        raise ConfigError(f"unknown goals in run.eval_goals: {', '.join(unknown)}",
+                          "'poel goals list' names the 24 goals")
+    return [g for g in suite if not wanted or g.name in wanted]
+
+
+def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (), seed: int = 0,
+             action_repeat: int = 1, start: str | None = None, recorder: Recorder | None = None) -> dict[str, Any]:
+    """Success per goal (mean over ``episodes``) and per category; ``names`` limits the goals.
+
+    ``start``: see :func:`run_goal_episode` (None: from home, as the goal suite assumes).
+    ``recorder``: receives the goal image and frames of every episode (see :class:`Recorder`).
+    """
+    goals = select_goals(env.scene, names)
+    per_goal: dict[str, float] = {}
+    for i, goal in enumerate(goals):
+        goal_obs = goal_observation(env, goal)
+        goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
+        wins = []
+        for k in range(episodes):
+            frames: list[np.ndarray] | None = [] if recorder is not None else None
+            film = recorder is not None and recorder.film(i, goal, k)
+            won = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
+                                   start=start, frames=frames, film=film, size=recorder.size if recorder else None)
+            wins.append(won)
+            if recorder is not None:
+                recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
+        per_goal[goal.name] = float(np.mean(wins))
+    return {"episodes": episodes, "start": start or "home", "goals": per_goal,
+            "categories": summarise(per_goal, goals)}
