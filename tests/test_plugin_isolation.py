@@ -124,7 +124,9 @@ def test_built_in_names_win_and_the_refused_plugin_names_both_distributions(inst
 
 def test_a_plugin_command_cannot_shadow_or_break_a_core_command(installed, capsys):
     rows = _rows(capsys)  # the CLI parses at all: no argparse "conflicting subparser"
-    assert "clashes with 'run' of 'core' (poel-core)" in rows["aab"]["error"] and "aab-runcmd" in rows["aab"]["error"]
+    # 'run' is the trainer's, a plugin shipped with POEL: shipped plugins load first, so their names win
+    assert "clashes with 'run' of 'trainer' (poel-trainer)" in rows["aab"]["error"]
+    assert "aab-runcmd" in rows["aab"]["error"]
     assert "clashes with 'goals" in rows["aac"]["error"]
     assert rows["aad"]["status"] == "failed" and "--debug" in rows["aad"]["error"]
     assert main(["config", "show", "--agent", "random"]) == 0
