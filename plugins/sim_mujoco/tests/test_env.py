@@ -10,7 +10,6 @@ from poel_task_tabletop.goals import get_goal, goal_suite
 from poel_task_tabletop.scene import DEFAULT_SCENE
 from poel_task_tabletop.scripted import attempt
 
-import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
 from poel_core.state import SimState
 
 

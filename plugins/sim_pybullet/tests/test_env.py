@@ -9,7 +9,6 @@ from poel_task_tabletop import thresholds as T
 from poel_task_tabletop.env import TabletopEnv
 from poel_task_tabletop.scene import DEFAULT_SCENE
 
-import poel_core  # noqa: F401  (registers poel/Tabletop-v0)
 from poel_core.errors import ConfigError
 from poel_core.state import SimState
 
