@@ -6,10 +6,13 @@ checkpoints, evaluation and logs. An agent only decides actions and learns
 from replay batches, so a new method (or a baseline) needs nothing else.
 
 An agent backend's factory is called as ``factory(spec=EnvSpec, config=dict,
-device=str)`` and must carry ``factory.presets``: a mapping from preset name
+device=str)``; its record declares ``presets``: a mapping from preset name
 (``smoke``, ``cpu``, ``paper``, ...) to a complete run configuration (see
 :func:`poel_trainer.run.config.base_config`), so presets stay data that the CLI
-can list and override key by key without building the agent.
+can list and override key by key without building the agent. A method (LEXA,
+POEL ...) reaches the agent as a :class:`MethodChoice` through the record's
+``method(config, choice)``: the agent builds its own config from it, nobody
+else edits it.
 """
 
 from __future__ import annotations
@@ -24,6 +27,20 @@ import numpy as np
 #: achiever pursues a goal taken from replay; ``eval``: the achiever pursues an
 #: evaluation goal and takes its mode action.
 MODES = ("explore", "achieve", "eval")
+
+
+@dataclass(frozen=True)
+class MethodChoice:
+    """What a method asks of an agent: the explorer's reward terms with their weights, and the episode start.
+
+    ``rewards`` maps a reward backend's name to its weight in the explorer's
+    sum; ``start`` is the episode start (``home``, ``near_relevant``,
+    ``near_detected``), which the run loop applies.
+    """
+
+    name: str
+    rewards: Mapping[str, float]
+    start: str
 
 
 @dataclass(frozen=True)

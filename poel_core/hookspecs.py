@@ -106,13 +106,16 @@ def poel_rewards() -> Iterable[RewardBackend]:
 
 @hookspec
 def poel_agents() -> Iterable[AgentBackend]:
-    """Learning agents. The factory takes ``(env_spec, config)`` keyword options.
+    """Learning agents. The factory takes ``(spec, config, device, seed)`` keyword arguments.
 
-    Example::
+    The record declares the agent's config ``presets``, the agent files it
+    ships (``trained``) and, for an agent with an explorer, ``method``: how it
+    builds its config from a :class:`poel_core.agent.MethodChoice`. Example::
 
         @hookimpl
         def poel_agents():
-            return [AgentBackend("random", RandomAgent, "uniform random actions")]
+            return [AgentBackend("random", RandomAgent, "uniform random actions",
+                                 presets={"smoke": SMOKE_CONFIG})]
     """
 
 

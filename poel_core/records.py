@@ -164,9 +164,22 @@ class RewardBackend(Backend):
 
 @dataclass(frozen=True)
 class AgentBackend(Backend):
-    """A learning agent (world model + explorer + achiever, or a baseline)."""
+    """A learning agent (world model + explorer + achiever, or a baseline).
+
+    ``presets`` maps a preset name (``smoke``, ``cpu``, ``paper`` ...) to a
+    complete run config, data the CLI lists and overrides key by key without
+    building the agent; ``trained`` maps a preset to an agent file the plugin
+    ships. ``method(config, choice) -> config`` builds the agent's part of a
+    method from a :class:`poel_core.agent.MethodChoice` (the explorer's reward
+    terms with weights, the episode start); None: the agent has no explorer
+    and keeps its config (the episode start still applies).
+    """
 
     kind: ClassVar[str] = "agent"
+
+    presets: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    trained: Mapping[str, Any] = field(default_factory=dict)
+    method: Callable[..., Any] | None = None
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from poel_core import AgentBackend, hookimpl
 
+from .method import with_method
 from .presets import PRESETS
 
 #: Trained agent files shipped with the plugin, by preset (``poel demo`` evaluates the cpu one). Made from
@@ -19,14 +20,11 @@ def _make(spec, config, device: str = "cpu", seed: int = 0):
     return LexaAgent(spec, config, device=device, seed=seed)
 
 
-_make.presets = PRESETS  # type: ignore[attr-defined]
-_make.trained = TRAINED  # type: ignore[attr-defined]
-
 
 @hookimpl
 def poel_agents():
     return [AgentBackend("lexa", _make, "LEXA: RSSM world model, disagreement explorer, goal achiever",
-                         {"pixels", "state", "cuda"})]
+                         {"pixels", "state", "cuda"}, presets=PRESETS, trained=TRAINED, method=with_method)]
 
 
 @hookimpl

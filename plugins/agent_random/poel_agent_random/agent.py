@@ -50,4 +50,5 @@ def _factory(spec: EnvSpec, config: Mapping[str, Any] | None = None, device: str
     return RandomAgent(spec, config, device, seed)
 
 
-_factory.presets = {name: base_config(name) for name in ("smoke", "cpu", "paper")}  # type: ignore[attr-defined]
+#: The shared schedule's presets: the baseline has no config of its own (and no explorer: no ``method``).
+PRESETS = {name: base_config(name) for name in ("smoke", "cpu", "paper")}

@@ -198,8 +198,8 @@ class _NanPlugin:
         def make(**kw):
             return _NanAgent(**kw)
 
-        make.presets = {"smoke": resolve_config("random", "smoke")}
-        return [AgentBackend("nan_test", make, "returns NaN after three updates")]
+        return [AgentBackend("nan_test", make, "returns NaN after three updates",
+                             presets={"smoke": resolve_config("random", "smoke")})]
 
 
 def test_non_finite_loss_stops_with_a_message_and_keeps_the_last_good_checkpoint(tmp_path):

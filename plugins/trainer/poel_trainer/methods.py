@@ -1,7 +1,10 @@
 """POEL, ALAN* and LEXA as configurations of one agent, plus the run callbacks they need.
 
 A method is only two choices (the paper's comparison): which intrinsic-reward
-terms the explorer sums, and where episodes start. Everything else (world
+terms the explorer sums, and where episodes start. The trainer sets the start
+(``env.init``); the agent receives the method as a
+:class:`poel_core.agent.MethodChoice` through its record's ``method`` and
+builds its own config from it (the trainer never edits an agent's section). Everything else (world
 model, achiever, schedule) is shared, so differences in results come from
 those choices alone.
 
@@ -59,53 +62,29 @@ METHODS: dict[str, Method] = {
                                "POEL ablation: LEXA's disagreement reward, episodes near relevant objects"),
 }
 
-#: Reward-head options sized from the world model (a head as wide as its features' MLPs).
-_HEAD_TERMS = ("purpose_proximity", "purpose_lifting", "env_change")
-
-
-def declared_defaults(term: str) -> dict[str, Any]:
-    """The defaults of the options reward ``term`` declares in its record (``{}`` when it is not installed).
-
-    A method writes them into the config, so that ``--set
-    agent.explorer.reward_options.<term>.<option>=V`` can change them and
-    ``run.json`` records them; a missing plugin is reported by the agent
-    when it builds the term, not here.
-    """
-    from poel_core.errors import UnknownBackendError
-    from poel_core.registry import get_registry
-
-    try:
-        backend = get_registry().get("reward", term)
-    except UnknownBackendError:
-        return {}
-    return {o.name: o.default for o in backend.options if o.default is not None}
-
-
 def get_method(name: str) -> Method:
     if name not in METHODS:
         raise ConfigError(f"unknown method {name!r}", f"choose one of: {', '.join(METHODS)}")
     return METHODS[name]
 
 
-def apply_method(cfg: Mapping[str, Any], method: str, purpose: str = "") -> dict[str, Any]:
-    """A copy of ``cfg`` with the method's reward terms and episode start, and a ``method`` section.
+def apply_method(cfg: Mapping[str, Any], method: str, purpose: str = "", agent: str = "lexa") -> dict[str, Any]:
+    """A copy of ``cfg`` with the method's episode start, the agent's part of it, and a ``method`` section.
 
-    Agents without an explorer (``random``) keep their config but still get
-    the episode start, so a baseline can be run under any method's starts.
+    The agent backend ``agent`` builds its part from the method (its
+    record's ``method``); agents without one (``random``) keep their config
+    but still get the episode start, so a baseline can be run under any
+    method's starts.
     """
+    from poel_core.agent import MethodChoice
+    from poel_core.registry import get_registry
+
     m = get_method(method)
     out = copy.deepcopy(dict(cfg))
     out["env"]["init"] = m.init
-    explorer = out.get("agent", {}).get("explorer")
-    if explorer is not None:
-        explorer["rewards"] = dict(m.rewards)
-        options = explorer.setdefault("reward_options", {})
-        units = int(out["agent"].get("model", {}).get("units", 128))
-        for term in m.rewards:
-            if term in _HEAD_TERMS:
-                options.setdefault(term, {"units": min(units, 256), "layers": 2})
-            for key, value in declared_defaults(term).items():
-                options.setdefault(term, {}).setdefault(key, value)
+    build = get_registry().get("agent", agent).method
+    if build is not None:
+        out = dict(build(out, MethodChoice(m.name, dict(m.rewards), m.init)))
     out["method"] = {"name": m.name, "purpose": purpose if m.purpose else "", "detector": "", "interpreter": "",
                      "relevant": [], "detected": []}
     return out
@@ -118,7 +97,7 @@ def resolve(agent: str, preset: str, method: str | None, overrides: Iterable[str
     presets = agent_presets(agent)
     if preset not in presets:
         raise ConfigError(f"agent {agent!r} has no preset {preset!r}", f"choose one of: {', '.join(presets)}")
-    cfg = presets[preset] if method is None else apply_method(presets[preset], method, purpose)
+    cfg = presets[preset] if method is None else apply_method(presets[preset], method, purpose, agent)
     cfg = apply_overrides(cfg, list(overrides))
     validate(cfg)
     return cfg

@@ -169,10 +169,8 @@ def read(path: str | os.PathLike) -> AgentFile:
 
 
 def trained_agent(agent: str, preset: str) -> Path | None:
-    """The agent file an agent plugin ships for ``preset`` (``factory.trained``), or None."""
+    """The agent file an agent plugin ships for ``preset`` (its record's ``trained``), or None."""
     from poel_core.registry import get_registry
 
-    factory = get_registry().get("agent", agent).factory
-    trained = getattr(factory, "trained", None) or {}
-    path = trained.get(preset) if isinstance(trained, Mapping) else None
+    path = get_registry().get("agent", agent).trained.get(preset)
     return Path(path) if path is not None and Path(path).is_file() else None

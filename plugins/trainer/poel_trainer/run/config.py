@@ -4,7 +4,7 @@ A preset is plain data: ``env`` (observation mode, episode length, episode
 start), ``run`` (prefill, update and evaluation schedule), ``replay``
 (capacity, batch shape) and ``agent`` (whatever the agent plugin reads).
 Agent plugins build their presets from :func:`base_config` and publish them
-as ``factory.presets``; ``--set key=value`` overrides any key.
+in their record (``AgentBackend.presets``); ``--set key=value`` overrides any key.
 """
 
 from __future__ import annotations
@@ -71,13 +71,12 @@ def merge(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def agent_presets(agent: str) -> Mapping[str, dict[str, Any]]:
-    """The presets an agent backend publishes (``factory.presets``)."""
+    """The presets an agent backend declares in its record (``AgentBackend.presets``)."""
     from poel_core.registry import get_registry
 
-    factory = get_registry().get("agent", agent).factory
-    presets = getattr(factory, "presets", None)
-    if not isinstance(presets, Mapping):
-        raise ConfigError(f"agent {agent!r} publishes no presets", "its factory needs a 'presets' mapping")
+    presets = get_registry().get("agent", agent).presets
+    if not presets:
+        raise ConfigError(f"agent {agent!r} declares no presets", "its AgentBackend record needs presets={...}")
     return presets
 
 
