@@ -3,7 +3,7 @@
 Each goal is a target state (arm joints, gripper, object positions) from
 which simulators render the goal image, plus the success test that scores
 an episode against it. Arm targets given as end-effector points are turned
-into joints by the core's inverse kinematics, so every backend receives the
+into joints by the task's inverse kinematics, so every backend receives the
 same numbers.
 """
 

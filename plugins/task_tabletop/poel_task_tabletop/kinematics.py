@@ -1,7 +1,7 @@
 """Forward and inverse kinematics of the iiwa + gripper, in plain numpy.
 
 Goals store arm targets as end-effector positions ("above the blue cube");
-the core turns them into joint angles here so that every simulator gets the
+the task turns them into joint angles here so that every simulator gets the
 same joint targets and the goal suite stays backend independent. The chain
 follows the joint origins of ``kuka_iiwa/model.urdf``; the end effector is the
 point between the fingertip pads of ``kuka_iiwa/kuka_with_gripper2.sdf``,

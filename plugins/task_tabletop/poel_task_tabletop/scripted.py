@@ -6,7 +6,7 @@ gripper, exactly what a learning agent gets. A goal becomes a plan of
 waypoints (end-effector points or joint postures, each with a gripper
 closure); end-effector waypoints are followed along a straight line by a
 carrot that advances a few centimetres per step, turned into joint targets
-by the core's inverse kinematics, so the gripper descends vertically onto a
+by the task's inverse kinematics, so the gripper descends vertically onto a
 cube instead of sweeping through its neighbours. It uses only the
 Simulator protocol through the environment, so every backend can run it.
 """

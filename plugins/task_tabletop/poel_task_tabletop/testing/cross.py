@@ -1,4 +1,4 @@
-"""The cross-backend checks: a simulator against the core's task and against the PyBullet reference.
+"""The cross-backend checks: a simulator against the tabletop task and against the PyBullet reference.
 
 A simulator package runs them with one subclass naming its registry entry::
 
@@ -8,7 +8,7 @@ A simulator package runs them with one subclass naming its registry entry::
         simulator_name = "mine"
         known_gaps = {"test_pushed_cubes_end_within_3_cm": "our friction model differs"}
 
-``TaskConformance`` holds one simulator to the core's reference (kinematics,
+``TaskConformance`` holds one simulator to the task's reference (kinematics,
 scene data, camera projection, the 24 goals, the scripted controller,
 gymnasium's vector envs). ``CrossBackendConformance`` adds the pair checks:
 the same state, the same actions and the same scripted manipulation give
@@ -140,9 +140,9 @@ def vector_rollout(sim: str, mode: str, actions: np.ndarray) -> tuple[list[dict[
         env.close()
 
 
-# ------------------------------------------------------------------ one simulator against the core
+# ------------------------------------------------------------------ one simulator against the task
 class TaskConformance(SimulatorFixtures):
-    """One simulator against the core's task: kinematics, scene, goals, camera, scripted control, gymnasium."""
+    """One simulator against the tabletop task: kinematics, scene, goals, camera, scripted control, gymnasium."""
 
     def test_simulator_follows_the_protocol(self, sim):
         assert isinstance(sim, Simulator)
@@ -151,7 +151,7 @@ class TaskConformance(SimulatorFixtures):
     def test_end_effector_matches_core_kinematics(self, sim):
         for q in joint_configurations():
             err = np.linalg.norm(end_effector(sim, q) - kinematics.forward(q)[0])
-            assert err <= EE_TOLERANCE, f"joints {np.round(q, 2).tolist()}: ee {err * 100:.1f} cm from the core FK"
+            assert err <= EE_TOLERANCE, f"joints {np.round(q, 2).tolist()}: ee {err * 100:.1f} cm from the task's FK"
 
     @pytest.mark.parametrize("seed", [0, 1, 7])
     def test_reset_puts_objects_at_the_scene_positions(self, sim, seed):
@@ -447,7 +447,7 @@ class CrossBackendConformance(TaskConformance, PairFixtures):
 
     @pytest.mark.parametrize("obj", ["red_cube", "green_cube", "blue_cube"])
     def test_near_object_starts_agree(self, pair, obj):
-        """The near start is drawn by the core from the seed, so both simulators start in the same pose."""
+        """The near start is drawn by the env from the seed, so both simulators start in the same pose."""
         envs = pair_envs(pair)
         (_, ia), (_, ib) = (e.reset(seed=11, options={"init": "near", "object": obj}) for e in envs)
         assert np.allclose(ia["state"]["joints"], ib["state"]["joints"], atol=1e-6)

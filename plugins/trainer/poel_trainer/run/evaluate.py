@@ -3,7 +3,7 @@
 The goal is shown as an observation of the goal's target state (an image in
 ``pixels`` mode, proprioception and object poses in ``state`` mode), taken by
 putting the simulator in that state; the episode then starts from the arm's
-home pose. Success is the core's ground-truth test on the final state (the
+home pose. Success is the task's ground-truth test on the final state (the
 LEXA metric), averaged per goal, then per category and per colour.
 
 Frames are rendered only when a :class:`Recorder` asks for them: the
