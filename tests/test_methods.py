@@ -32,6 +32,39 @@ def test_method_presets_assemble_terms_and_starts(method, terms, init):
     assert cfg["method"]["name"] == method
 
 
+def test_the_agent_builds_its_config_from_the_method(monkeypatch):
+    """The trainer hands the method to the agent's record and keeps out of the agent's section."""
+    from poel_trainer.run.config import base_config
+
+    import poel_core.registry as registry_module
+    from poel_core import AgentBackend, hookimpl
+    from poel_core.agent import MethodChoice
+
+    received: list[MethodChoice] = []
+
+    def method(config, choice):
+        received.append(choice)
+        return config | {"agent": {"terms": sorted(choice.rewards)}}
+
+    presets = {"smoke": base_config("smoke")}
+
+    class Plugin:
+        @hookimpl
+        def poel_agents(self):
+            return [AgentBackend("builds", dict, "builds its own config", presets=presets, method=method),
+                    AgentBackend("keeps", dict, "no explorer", presets=presets)]
+
+    registry = registry_module.Registry().load_entry_points()
+    assert registry.add_plugin(Plugin(), "method-test")
+    monkeypatch.setattr(registry_module, "_REGISTRY", registry)
+    cfg = resolve("builds", "smoke", "poel", purpose="learn to lift the blue cube")
+    assert received == [MethodChoice("poel", dict(METHODS["poel"].rewards), "near_relevant")]
+    assert cfg["agent"] == {"terms": ["disagreement", "purpose_lifting", "purpose_proximity"]}
+    assert cfg["env"]["init"] == "near_relevant" and cfg["method"]["name"] == "poel"
+    kept = resolve("keeps", "smoke", "poel", purpose="learn to lift the blue cube")
+    assert kept["agent"] == {} and kept["env"]["init"] == "near_relevant"  # the start applies, the config is kept
+
+
 def test_weights_are_config_keys():
     cfg = resolve("lexa", "smoke", "poel", ["agent.explorer.rewards.purpose_lifting=0.5"])
     assert cfg["agent"]["explorer"]["rewards"]["purpose_lifting"] == 0.5
