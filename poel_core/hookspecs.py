@@ -37,6 +37,7 @@ from .records import (
     RewardBackend,
     SimulatorBackend,
     SpeechBackend,
+    TaskBackend,
 )
 
 PROJECT = "poel"
@@ -105,13 +106,16 @@ def poel_rewards() -> Iterable[RewardBackend]:
 
 @hookspec
 def poel_agents() -> Iterable[AgentBackend]:
-    """Learning agents. The factory takes ``(env_spec, config)`` keyword options.
+    """Learning agents. The factory takes ``(spec, config, device, seed)`` keyword arguments.
 
-    Example::
+    The record declares the agent's config ``presets``, the agent files it
+    ships (``trained``) and, for an agent with an explorer, ``method``: how it
+    builds its config from a :class:`poel_core.agent.MethodChoice`. Example::
 
         @hookimpl
         def poel_agents():
-            return [AgentBackend("random", RandomAgent, "uniform random actions")]
+            return [AgentBackend("random", RandomAgent, "uniform random actions",
+                                 presets={"smoke": SMOKE_CONFIG})]
     """
 
 
@@ -123,6 +127,24 @@ def poel_speech() -> Iterable[SpeechBackend]:
         @hookimpl
         def poel_speech():
             return [SpeechBackend("sphinx", Sphinx, "offline CMU Sphinx", {"offline"})]
+    """
+
+
+@hookspec
+def poel_tasks() -> Iterable[TaskBackend]:
+    """Tasks: a scene, its evaluation goals and its environment, chosen by name (``--task``).
+
+    The factory returns an object satisfying :class:`poel_core.task.Task`
+    (``name``, ``scene``, ``categories``, ``goals(scene)``, ``make_env(sim, ...)``);
+    simulators build ``task.scene``. The paper's tabletop is the
+    ``poel-task-tabletop`` package; a second task is one more package. Example::
+
+        @hookimpl
+        def poel_tasks():
+            def make():
+                from .task import ShelfTask     # heavy import inside
+                return ShelfTask()
+            return [TaskBackend("shelf", make, "put books on a shelf")]
     """
 
 
@@ -223,4 +245,5 @@ HOOK_KINDS: dict[str, str] = {
     "poel_rewards": "reward",
     "poel_agents": "agent",
     "poel_speech": "speech",
+    "poel_tasks": "task",
 }
