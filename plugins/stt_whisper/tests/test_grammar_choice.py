@@ -11,10 +11,10 @@ from poel_stt_whisper.backend import scene_grammar
 from poel_stt_whisper.decoding import Decoding, Hypothesis, written
 from poel_stt_whisper.grammar_choice import MARGIN, choose
 from poel_stt_whisper.prompt import initial_prompt
+from poel_task_tabletop.scene import DEFAULT_SCENE
 
 from poel_core.errors import PoelError
 from poel_core.registry import create
-from poel_core.scene import DEFAULT_SCENE
 from poel_core.speech import scene_vocabulary
 
 VOCABULARY = tuple(scene_vocabulary(DEFAULT_SCENE.objects))
