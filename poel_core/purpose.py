@@ -39,7 +39,7 @@ class PurposeResult:
         }
 
 
-def transcribe(audio: str, objects: Sequence[SceneObject], speech: str = "sphinx", registry: Registry | None = None,
+def transcribe(audio: str, objects: Sequence[SceneObject], speech: str = "whisper", registry: Registry | None = None,
                options: dict[str, Any] | None = None) -> str:
     """Speech to text with the vocabulary of ``objects`` (the task's scene objects, passed by the caller).
 

@@ -185,7 +185,7 @@ def test_spoken_purpose_runs_the_pipeline(tmp_path):
     require_tools()  # fails with an install hint when espeak-ng or sox is missing
     wav = synthesize("learn to manipulate blue objects", directory=tmp_path)
     spec = LaunchSpec(sim="pybullet", agent="random", preset="smoke", method="poel", steps=40,
-                      purpose_audio=str(wav), logdir=str(tmp_path / "run"), progress=False)
+                      purpose_audio=str(wav), speech="sphinx", logdir=str(tmp_path / "run"), progress=False)
     launch(spec, log=lambda s: None)
     saved = json.loads((tmp_path / "run" / "purpose.json").read_text())
     assert saved["source"] == "speech" and "blue" in saved["purpose"]

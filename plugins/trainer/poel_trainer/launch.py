@@ -37,7 +37,7 @@ class LaunchSpec:
     method: str | None = None
     purpose: str = ""
     purpose_audio: str = ""
-    speech: str = "sphinx"
+    speech: str = "whisper"  # the CLI default: the speech benchmark's best (README, spoken purposes)
     detector: str = "oracle"
     interpreter: str = "rule"
     steps: int | None = None
