@@ -70,6 +70,18 @@ class RunOptions:
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
 
+def _preset_defaults(opts: RunOptions) -> dict[str, Any]:
+    """The run's preset without overrides, flat, ``config.``-prefixed: what a key absent from an old run.json meant."""
+    from poel_core.config import flatten
+
+    from .config import resolve_config
+
+    try:
+        return flatten(resolve_config(opts.agent, opts.preset, []), "config.")
+    except ConfigError:  # a run given a resolved config of its own: no preset to take defaults from
+        return {}
+
+
 def make_env(sim: str, cfg: Mapping[str, Any], sim_options: Mapping[str, Any] | None = None) -> Any:
     """The task's environment over simulator ``sim`` (the task comes from the registry, its scene with it)."""
     from poel_core.task import get_task
@@ -194,7 +206,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         meta["options"] = {k: dict(v) for k, v in opts.options.items() if v}
     # a missing or different run to resume fails before any work
     # ... except the purpose, which a resume may change (it takes effect from the resumed step on)
-    resumed = rd.prepare(meta, True, may_change=PURPOSE_KEYS) if opts.resume else False
+    resumed = rd.prepare(meta, True, may_change=PURPOSE_KEYS, defaults=_preset_defaults(opts)) if opts.resume \
+        else False
     # env and agent first: a config the agent refuses fails before a new run directory is written
     env = make_env(opts.sim, cfg, opts.options.get("sim"))
     try:

@@ -139,12 +139,19 @@ class RunDir:
         except json.JSONDecodeError as exc:
             raise PoelError(f"{self.run_file} is not valid JSON: {exc}", "the run directory was modified") from None
 
-    def prepare(self, meta: Mapping[str, Any], resume: bool, may_change: Sequence[str] = ()) -> bool:
+    def prepare(self, meta: Mapping[str, Any], resume: bool, may_change: Sequence[str] = (),
+                defaults: Mapping[str, Any] | None = None) -> bool:
         """Create or check the directory for ``meta``; returns True when an existing run continues.
 
         ``may_change``: dotted keys (e.g. ``config.method.purpose``) a resume
         may change; when one does, run.json is rewritten with ``meta``, so the
-        file always describes the run as it continues.
+        file always describes the run as it continues. ``defaults``: the flat
+        dotted defaults of the run's preset (``config.``-prefixed, as in
+        ``meta``); a key the recorded run.json lacks is accepted when ``meta``
+        gives it that default, because a key added to a preset keeps the old
+        behaviour as its default (a run recorded before
+        ``agent.explorer.reward_scale`` existed resumes; one resumed with
+        ``--set agent.explorer.reward_scale=std`` is refused).
         """
         if resume and not self.exists():
             raise ConfigError(f"--resume: {self.path} holds no run to continue",
@@ -153,8 +160,11 @@ class RunDir:
             if not resume:
                 raise ConfigError(f"run directory {self.path} already holds a run",
                                   "pass --resume to continue it, or choose another --logdir")
-            diffs = differences(self.read(), meta)
-            fixed = [d for d in diffs if not d.split(":", 1)[0].startswith(tuple(may_change))]
+            recorded = self.read()
+            diffs = differences(recorded, meta)
+            added = _added_at_default(recorded, meta, defaults or {})
+            fixed = [d for d in diffs
+                     if not d.split(":", 1)[0].startswith(tuple(may_change)) and d.split(":", 1)[0] not in added]
             if fixed:
                 raise ConfigError(
                     f"run directory {self.path} was made with a different configuration: " + "; ".join(fixed),
@@ -185,3 +195,11 @@ class RunDir:
             os.fsync(f.fileno())  # on disk before the rename makes it visible
         os.replace(tmp, target)
         return target
+
+
+def _added_at_default(recorded: Mapping[str, Any], meta: Mapping[str, Any], defaults: Mapping[str, Any]) -> set[str]:
+    """Dotted keys ``meta`` has, the recorded run lacks, and ``meta`` sets to the preset's default."""
+    from poel_core.config import flatten
+
+    old, new = flatten(recorded), flatten(meta)
+    return {k for k, v in new.items() if k not in old and k in defaults and defaults[k] == v}
