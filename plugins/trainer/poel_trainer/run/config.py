@@ -33,7 +33,8 @@ _BASE: dict[str, dict[str, Any]] = {
     },
     # cpu: one 32 x 24 update every 10 env steps: LEXA's replay ratio (replayed steps per env step) with
     # half its gradient steps. An update is bound by the number of small operations, not by the rows,
-    # so this runs the whole loop 2.3x faster than LEXA's one 16 x 24 update every 5 steps; over four
+    # so with the fast path the whole loop runs 1.75x faster than the reference at LEXA's one 16 x 24
+    # update every 5 steps (idle machine, docs/results/bench-agent.md); over four
     # 100,000-step LEXA runs it ended at posture 0.92 and reaching 0.38 (mean), where the one run of the
     # older schedule ended at 1.00 and 0.33 (docs/results/bench-agent.md). The older schedule stays one
     # option away: --set run.train_every=5 --set replay.batch=16. Evaluations: 3 episodes per goal
