@@ -107,7 +107,7 @@ class LexaAgent:
         self.terms = self._make_terms(cfg["explorer"], feat, m["stoch"], a)
         self.weights = dict(cfg["explorer"]["rewards"])
         self.scales = TermScales.from_config(cfg["explorer"])  # the terms on a common scale, or as they are
-        self.explorer = ActorCritic(feat, 0, a, cfg["explorer"]).to(self.device)
+        self.explorer = ActorCritic(feat, 0, a, cfg["explorer"], "explorer").to(self.device)
         self.goal_reward = cfg["achiever"]["reward"]
         if self.goal_reward not in ("temporal", "observation", *GOAL_REWARDS):
             raise ConfigError(f"agent.achiever.reward {self.goal_reward!r} is not valid",
@@ -115,7 +115,7 @@ class LexaAgent:
         if self.goal_reward == "observation" and spec.obs_mode != "state":
             raise ConfigError("agent.achiever.reward 'observation' compares state vectors; this run sees pixels",
                               "use temporal or cosine with env.obs_mode=pixels")
-        self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"]).to(self.device)
+        self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"], "achiever").to(self.device)
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
         self.precision = resolve_precision(cfg["precision"], self.device)
         self.updates = 0
@@ -308,6 +308,7 @@ class LexaAgent:
                 out[name] = to_numpy(obj.state_dict())
         out["terms"] = {n: t.checkpoint() for n, t in self.terms.items() if getattr(t, "learned", False)}
         out["reward_scale"] = self.scales.state_dict()
+        out["return_scale"] = {name: getattr(self, name).return_scale.spread for name in ("explorer", "achiever")}
         out["counters"] = {"updates": self.updates, "explorer": self.explorer.updates,
                            "achiever": self.achiever.updates}
         out["rng"] = self.rng.bit_generator.state
@@ -346,6 +347,8 @@ class LexaAgent:
                 t.restore(state["terms"][n])
         if "reward_scale" in state:  # absent from checkpoints written before the option existed
             self.scales.load_state_dict(state["reward_scale"])
+        for name, spread in state.get("return_scale", {}).items():  # absent before return_norm existed
+            getattr(self, name).return_scale.spread = None if spread is None else float(spread)
         c = state["counters"]
         self.updates, self.explorer.updates, self.achiever.updates = c["updates"], c["explorer"], c["achiever"]
         self.rng.bit_generator.state = dict(state["rng"])

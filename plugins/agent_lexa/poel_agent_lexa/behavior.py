@@ -26,6 +26,8 @@ from typing import Any
 import torch
 from torch import nn
 
+from poel_core.errors import ConfigError
+
 from .nets import Actor, mlp
 from .rssm import RSSM, State
 
@@ -59,10 +61,60 @@ def lambda_return(reward: torch.Tensor, value: torch.Tensor, gamma: float, lam: 
     return torch.stack(out[::-1])  # (H, N)
 
 
+#: ``return_norm`` choices: none (the actor maximises the returns as they are) | percentile (see ReturnScale).
+RETURN_NORMS = ("none", "percentile")
+
+
+class ReturnScale:
+    """The actor's returns divided by a running estimate of their spread (``return_norm: percentile``).
+
+    Why: with Adam, dividing the actor's whole loss by a constant changes
+    nothing; what the scale changes is the weight of the entropy bonus
+    against the returns. Returns of the state-mode achiever grow to a few
+    hundred (a reward of about -4 per step discounted at 0.99), so the
+    entropy bonus of 1e-4 stops counting, the policy's entropy falls through
+    0 and every method's success drops at 40-60k env steps (docs/results.md).
+    As in DreamerV3, the returns are divided by max(limit, S), S an
+    exponential moving average of the 95th minus the 5th percentile of the
+    imagined returns, so returns that spread over less than ``limit`` are
+    not amplified (sparse rewards keep their exploration).
+    """
+
+    def __init__(self, mode: str, decay: float, limit: float, section: str) -> None:
+        if mode not in RETURN_NORMS:
+            raise ConfigError(f"agent.{section}.return_norm {mode!r} is not valid",
+                              f"choose one of: {', '.join(RETURN_NORMS)}")
+        if not 0.0 <= decay < 1.0:
+            raise ConfigError(f"agent.{section}.return_norm_decay must be in [0, 1), got {decay!r}",
+                              f"set agent.{section}.return_norm_decay=0.99, say")
+        if not limit > 0.0:
+            raise ConfigError(f"agent.{section}.return_norm_limit must be positive, got {limit!r}",
+                              f"set agent.{section}.return_norm_limit=1.0, say")
+        self.mode, self.decay, self.limit = mode, float(decay), float(limit)
+        self.spread: float | None = None  # the running 95th - 5th percentile; None before the first update
+
+    def divisor(self, ret: torch.Tensor) -> float:
+        """The number to divide this update's returns (H, N) by; moves the running spread (call once per update)."""
+        if self.mode == "none":
+            return 1.0
+        flat = ret.detach().float().flatten()
+        q = torch.quantile(flat, flat.new_tensor([0.05, 0.95])).tolist()  # one copy out
+        new = q[1] - q[0]
+        self.spread = new if self.spread is None else self.decay * self.spread + (1.0 - self.decay) * new
+        return max(self.limit, self.spread)
+
+    def metrics(self) -> dict[str, float]:
+        """``return_scale``: the divisor of the last update (only with a norm)."""
+        if self.mode == "none" or self.spread is None:
+            return {}
+        return {"return_scale": max(self.limit, self.spread)}
+
+
 class ActorCritic(nn.Module):
     """Actor, value and slow value over features (and an optional goal vector)."""
 
-    def __init__(self, feat_dim: int, goal_dim: int, action_dim: int, cfg: Mapping[str, Any]) -> None:
+    def __init__(self, feat_dim: int, goal_dim: int, action_dim: int, cfg: Mapping[str, Any],
+                 section: str = "explorer") -> None:
         super().__init__()
         inp = feat_dim + goal_dim
         # norm: LayerNorm in the hidden layers keeps unbounded inputs (stochastic means, embeddings) from
@@ -74,6 +126,8 @@ class ActorCritic(nn.Module):
         self.value_opt = torch.optim.Adam(self.value.parameters(), lr=cfg["value_lr"], eps=1e-5)
         self.horizon, self.gamma, self.lam = cfg["horizon"], cfg["gamma"], cfg["lambda"]
         self.entropy, self.slow_every, self.clip = cfg["entropy"], cfg["slow_every"], cfg["clip"]
+        self.return_scale = ReturnScale(str(cfg.get("return_norm", "none")), float(cfg.get("return_norm_decay", 0.99)),
+                                        float(cfg.get("return_norm_limit", 1.0)), section)
         self.updates = 0
 
     def _inp(self, feat: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
@@ -108,7 +162,8 @@ class ActorCritic(nn.Module):
         target_v = self.slow_value(self._inp(traj["feat"], goal)).squeeze(-1)  # (H + 1, N)
         ret = lambda_return(reward, target_v, self.gamma, self.lam)  # (H, N)
         weight = torch.cumprod(torch.full_like(ret[:, :1], self.gamma), 0).detach() / self.gamma  # (H, 1)
-        loss = -(weight * ret).mean() - self.entropy * (weight * traj["entropy"]).mean()
+        scale = self.return_scale.divisor(ret)
+        loss = -(weight * ret).mean() / scale - self.entropy * (weight * traj["entropy"]).mean()
         return loss, ret, weight
 
     def value_loss(self, traj: Mapping[str, torch.Tensor], ret: torch.Tensor, weight: torch.Tensor,
@@ -142,7 +197,8 @@ class ActorCritic(nn.Module):
         value_norm = nn.utils.clip_grad_norm_(self.value.parameters(), self.clip)
         self.value_opt.step()
         self.after_step()
-        return _metrics(actor_loss, value_loss, reward, ret, traj, actor_norm, value_norm), _detach(traj)
+        metrics = _metrics(actor_loss, value_loss, reward, ret, traj, actor_norm, value_norm)
+        return metrics | self.return_scale.metrics(), _detach(traj)
 
 
 def _metrics(actor_loss: torch.Tensor, value_loss: torch.Tensor, reward: torch.Tensor, ret: torch.Tensor,
@@ -231,6 +287,7 @@ def train_jointly(rssm: RSSM, start: State, learners: Sequence[Learner]) -> list
     for i, ac in enumerate(acs):
         ac.value_opt.step()
         ac.after_step()
-        out.append((_metrics(parts[i][0], value_losses[i], rewards[i], parts[i][1], trajs[i], actor_norms[i],
-                             value_norms[i]), _detach(trajs[i])))
+        metrics = _metrics(parts[i][0], value_losses[i], rewards[i], parts[i][1], trajs[i], actor_norms[i],
+                           value_norms[i])
+        out.append((metrics | ac.return_scale.metrics(), _detach(trajs[i])))
     return out

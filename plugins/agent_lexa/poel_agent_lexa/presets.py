@@ -12,9 +12,11 @@ from typing import Any
 
 from poel_trainer.run.config import base_config, merge
 
+# return_norm: none (the actor maximises the lambda-returns as they are) | percentile (divided by the running
+# 95th - 5th percentile spread, at least return_norm_limit, as DreamerV3; see behavior.ReturnScale)
 _AC = {"norm": False, "horizon": 15, "gamma": 0.99, "lambda": 0.95, "entropy": 1e-4, "slow_every": 100, "clip": 100.0,
        "actor_units": 400, "actor_layers": 4, "actor_lr": 8e-5, "value_units": 400, "value_layers": 3,
-       "value_lr": 8e-5}
+       "value_lr": 8e-5, "return_norm": "none", "return_norm_decay": 0.99, "return_norm_limit": 1.0}
 
 PAPER_AGENT: dict[str, Any] = {
     "threads": 2,
