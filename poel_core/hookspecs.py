@@ -2,25 +2,20 @@
 
 A plugin is a module (or object) with functions marked ``@poel_core.hookimpl``
 whose names match the specs below, exposed through an entry point in the
-``poel`` group::
+``poel`` group (``[project.entry-points.poel] my_sim = "my_package.plugin"``).
+``docs/plugins.md`` has a runnable example of every hook.
 
-    [project.entry-points.poel]
-    my_sim = "my_package.plugin"
+Collection hooks return an iterable of typed backend records; one plugin may
+offer several backends and several plugins backends of one kind. A record's
+``options`` (:class:`~poel_core.records.Option`) declare what ``--set
+<section>.<name>=V`` may pass to its factory.
 
-Collection hooks return an iterable of typed backend records; the registry
-collects them from every plugin, so one plugin may offer several backends
-and several plugins may offer backends of one kind. A record's ``options``
-(:class:`~poel_core.records.Option`) declare what ``--set <section>.<name>=V``
-may pass to its factory. ``docs/plugins.md`` has a runnable example of
-every hook.
-
-Run hooks (:data:`RUN_HOOKS`) are called by the training loop: at the start
-of every call of the loop, for every env step, at every episode end and at
-the end. An installed plugin implements them like any hook; a run's own
-callbacks (a method's extra replay fields and metrics, the purpose record)
-are objects with ``@hookimpl`` methods of the same names, registered for
-that run only (a callback with none is an error: the loop has no other
-extension mechanism). An implementation takes only the arguments it needs.
+Run hooks (:data:`RUN_HOOKS`) are called by the training loop. An installed
+plugin implements them like any hook; a run's own callbacks (a method's
+extra replay fields and metrics, the purpose record) are objects with
+``@hookimpl`` methods of the same names, registered for that run only (a
+callback with none is an error: the loop has no other extension mechanism).
+An implementation takes only the arguments it needs.
 """
 
 from __future__ import annotations
@@ -47,124 +42,63 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 @hookspec
 def poel_simulators() -> Iterable[SimulatorBackend]:
-    """Simulators that build the core's tabletop scene.
+    """Simulators: ``factory(scene=SCENE, **options)`` -> a :class:`poel_core.simulator.Simulator`.
 
-    The factory is called as ``factory(scene=SCENE, **options)`` and returns
-    an object that satisfies :class:`poel_core.simulator.Simulator` (whose
-    docstring states the conventions: units, quaternion order, joint chain,
-    segmentation ids). Example::
-
-        @hookimpl
-        def poel_simulators():
-            def make(scene, **options):
-                from .sim import MySim          # heavy import inside
-                return MySim(scene, **options)
-            return [SimulatorBackend("mysim", make, "My physics engine", {"depth", "segmentation"},
-                                     (Option("substeps", int, 4, "physics steps per control step"),))]
+    Heavy imports go inside the factory. The protocol's docstring states the
+    conventions (units, quaternion order, joint chain, segmentation ids).
     """
 
 
 @hookspec
 def poel_detectors() -> Iterable[DetectorBackend]:
-    """Object detectors.
-
-    The factory returns an object with ``detect(frame, simulator=None) ->
-    list[Detection]`` (see :class:`poel_core.detector.Detector`). Example::
-
-        @hookimpl
-        def poel_detectors():
-            return [DetectorBackend("colour", ColourDetector, "HSV thresholds", {"3d"})]
-    """
+    """Object detectors: ``detect(frame, simulator=None) -> list[Detection]`` (:mod:`poel_core.detector`)."""
 
 
 @hookspec
 def poel_interpreters() -> Iterable[InterpreterBackend]:
-    """Purpose interpreters.
+    """Purpose interpreters: ``interpret(purpose, objects, image=None) -> Interpretation``.
 
-    The factory returns an object with ``interpret(purpose, objects, image=None)
-    -> Interpretation`` (see :class:`poel_core.interpreter.Interpreter`). Example::
-
-        @hookimpl
-        def poel_interpreters():
-            return [InterpreterBackend("everything", Everything,
-                                       "selects every object", {"text"})]
+    See :class:`poel_core.interpreter.Interpreter`.
     """
 
 
 @hookspec
 def poel_rewards() -> Iterable[RewardBackend]:
-    """Intrinsic-reward terms for the explorer.
-
-    The factory returns an object satisfying :class:`poel_core.reward.RewardTerm`.
-    Example::
-
-        @hookimpl
-        def poel_rewards():
-            return [RewardBackend("curiosity", Curiosity, "prediction error", {"learned"})]
-    """
+    """Intrinsic-reward terms of the explorer: :class:`poel_core.reward.RewardTerm`."""
 
 
 @hookspec
 def poel_agents() -> Iterable[AgentBackend]:
-    """Learning agents. The factory takes ``(spec, config, device, seed)`` keyword arguments.
+    """Learning agents: ``factory(spec, config, device, seed)`` -> a :class:`poel_core.agent.Agent`.
 
     The record declares the agent's config ``presets``, the agent files it
     ships (``trained``) and, for an agent with an explorer, ``method``: how it
-    builds its config from a :class:`poel_core.agent.MethodChoice`. Example::
-
-        @hookimpl
-        def poel_agents():
-            return [AgentBackend("random", RandomAgent, "uniform random actions",
-                                 presets={"smoke": SMOKE_CONFIG})]
+    builds its config from a :class:`poel_core.agent.MethodChoice`.
     """
 
 
 @hookspec
 def poel_speech() -> Iterable[SpeechBackend]:
-    """Speech-to-text engines. The factory returns an object with
-    ``transcribe(path, vocabulary=None) -> Purpose``. Example::
-
-        @hookimpl
-        def poel_speech():
-            return [SpeechBackend("sphinx", Sphinx, "offline CMU Sphinx", {"offline"})]
-    """
+    """Speech-to-text engines: ``transcribe(path, vocabulary=None) -> Purpose`` (:mod:`poel_core.speech`)."""
 
 
 @hookspec
 def poel_tasks() -> Iterable[TaskBackend]:
-    """Tasks: a scene, its evaluation goals and its environment, chosen by name (``--task``).
+    """Tasks, chosen by name (``--task``): ``factory()`` -> a :class:`poel_core.task.Task`.
 
-    The factory returns an object satisfying :class:`poel_core.task.Task`
-    (``name``, ``scene``, ``categories``, ``goals(scene)``, ``make_env(sim, ...)``);
-    simulators build ``task.scene``. The paper's tabletop is the
-    ``poel-task-tabletop`` package; a second task is one more package. Example::
-
-        @hookimpl
-        def poel_tasks():
-            def make():
-                from .task import ShelfTask     # heavy import inside
-                return ShelfTask()
-            return [TaskBackend("shelf", make, "put books on a shelf")]
+    Simulators build ``task.scene``; the paper's tabletop is the
+    ``poel-task-tabletop`` package, a second task is one more package.
     """
 
 
 @hookspec
 def poel_commands(register: Callable[..., None]) -> None:
-    """Add subcommands to the ``poel`` CLI.
+    """Add subcommands: call ``register(name, help, configure, run)``.
 
-    Call ``register(name, help, configure, run)`` where ``configure(parser)``
-    adds arguments to an ``argparse`` parser and ``run(args) -> int`` runs the
-    command. A plugin that fails here is reported by ``poel plugins`` and the
-    rest of the CLI keeps working. Example::
-
-        @hookimpl
-        def poel_commands(register):
-            def configure(p):
-                p.add_argument("--n", type=int, default=1)
-            def run(args):
-                print("hello" * args.n)
-                return 0
-            register("hello", "say hello", configure, run)
+    ``configure(parser)`` adds arguments to an ``argparse`` parser and
+    ``run(args) -> int`` runs the command; a name of two words (``goals
+    render``) joins a group. A plugin that fails here is reported by ``poel
+    plugins`` and the rest of the CLI keeps working.
     """
 
 
@@ -180,11 +114,7 @@ def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: b
     ``rundir`` is the run directory (``rundir.path``, ``rundir.write_json(name,
     data)``), ``config`` the run's resolved config, ``step`` the env step the
     loop continues from (0 for a new run), ``resumed`` whether it continues
-    an earlier run. Example (write a file beside run.json)::
-
-        @hookimpl
-        def poel_run_start(rundir, step):
-            rundir.write_json("started.json", {"step": step})
+    an earlier run.
     """
 
 
@@ -197,11 +127,7 @@ def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | 
     {name: (3,)}, ``labels``, ``state``, ``t``) and the episode's ``plan``
     (``plan.mode``: ``"explore"``, ``"achieve"`` ...). Every field must have
     the same shape at every step (the replay stores (T, ...) arrays); the
-    fields of all implementations are merged. Example::
-
-        @hookimpl
-        def poel_step_fields(info):
-            return {"ee_height": np.float32(info["ee_position"][2])}
+    fields of all implementations are merged.
     """
 
 
@@ -210,13 +136,8 @@ def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, fl
     """Numbers to log at the end of an episode, or None.
 
     ``summary`` holds the loop's own numbers for the episode (``episode/length``,
-    ``episode/mode_<mode>`` ...), ``step`` the env step reached. The returned
-    numbers are logged with them (metrics.jsonl, TensorBoard) at the next
-    logging step. Example::
-
-        @hookimpl
-        def poel_episode_end(summary):
-            return {"episodes/long": float(summary["episode/length"] >= 50)}
+    ``episode/mode_<mode>`` ...), ``step`` the env step reached; the returned
+    numbers are logged with them at the next logging step.
     """
 
 
@@ -226,11 +147,6 @@ def poel_run_end(rundir: Any, step: int, result: Mapping[str, Any] | None) -> No
 
     ``result`` is the final evaluation (``categories``, ``goals``) or None
     when the run has none. Not called when the loop stops with an error.
-    Example::
-
-        @hookimpl
-        def poel_run_end(rundir, result):
-            print("reaching:", (result or {}).get("categories", {}).get("reaching"))
     """
 
 

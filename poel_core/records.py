@@ -1,44 +1,33 @@
 """Typed records shared by the core and every plugin.
 
-Two families live here:
-
-* backend records (:class:`SimulatorBackend`, :class:`DetectorBackend`, ...)
-  that plugins yield from their hooks: a name, a factory that builds the
-  backend, a one-line description and capability flags;
-* data records that flow between backends: scene objects, detections,
-  purposes and their interpretations, camera parameters, rendered frames.
-
-Data records are plain frozen dataclasses with ``to_dict`` so they can be
-logged as JSON and read back without executing anything.
+Backend records (:class:`SimulatorBackend`, ...) are what plugins yield from
+their hooks: a name, a factory, a one-line description, capability flags and
+options. Data records flow between backends (scene objects, detections,
+purposes, interpretations, cameras, frames): frozen dataclasses with
+``to_dict``, so they are logged as JSON and read back without executing anything.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-# --------------------------------------------------------------------------
-# Backend records (what hooks yield)
-# --------------------------------------------------------------------------
-
-
 _TRUE, _FALSE = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
 
 
 @dataclass(frozen=True)
 class Option:
-    """One typed option a backend takes as a keyword argument of its factory.
+    """One typed keyword option of a backend's factory, listed by ``poel plugins``, checked before any build.
 
-    Declared in the backend record so that ``poel plugins`` can list it and
-    ``--set <section>.<name>=VALUE`` can check it before anything is built.
-    ``type`` is ``str``, ``int``, ``float`` or ``bool``; ``default`` None
-    means "not set": the factory's own default (or ``env``) applies.
-    ``choices`` limits the values; ``env`` names an environment variable
-    read when the option is not set (a documented fallback, nothing more).
+    ``type``: str, int, float or bool; ``default`` None means "not set" (the
+    factory's own default, or ``env``, applies); ``choices`` limits the
+    values; ``env`` names an environment variable read when the option is
+    not set (a documented fallback, nothing more).
     """
 
     name: str
@@ -58,32 +47,21 @@ class Option:
             object.__setattr__(self, "default", self.parse(self.default))
 
     def parse(self, raw: Any, where: str = "") -> Any:
-        """``raw`` (a CLI string, or a JSON value read back from run.json) as this option's type.
-
-        A value of the wrong type or outside ``choices`` raises ``ValueError``
-        with a message that names the option and what it accepts.
-        """
-        where = where or self.name
-        value: Any = raw
-        if self.type is bool:
-            if not isinstance(raw, bool):
-                low = str(raw).strip().lower()
-                if low not in _TRUE | _FALSE:
-                    raise ValueError(f"{where} expects true or false, got {raw!r}")
-                value = low in _TRUE
+        """``raw`` (a CLI string, or a JSON value from run.json) as this option's type; ValueError names the fault."""
+        where, value = where or self.name, raw
+        if self.type is bool and not isinstance(raw, bool):
+            if str(raw).strip().lower() not in _TRUE | _FALSE:
+                raise ValueError(f"{where} expects true or false, got {raw!r}")
+            value = str(raw).strip().lower() in _TRUE
         elif self.type in (int, float):
             try:
-                number = float(raw) if not isinstance(raw, bool) else float("nan")
+                value = float(raw) if not isinstance(raw, bool) else math.nan
             except (TypeError, ValueError):
-                number = float("nan")
-            if number != number or number in (float("inf"), float("-inf")):
+                value = math.nan
+            if not math.isfinite(value) or (self.type is int and not value.is_integer()):
                 raise ValueError(f"{where} expects a {'whole ' if self.type is int else ''}number, got {raw!r}")
-            if self.type is int:
-                if not number.is_integer():
-                    raise ValueError(f"{where} expects a whole number, got {raw!r}")
-                number = int(number)
-            value = number
-        else:
+            value = int(value) if self.type is int else value
+        elif self.type is str:
             value = str(raw)
         if self.choices and value not in self.choices:
             raise ValueError(f"{where} is {value!r}; choose one of: {', '.join(map(str, self.choices))}")
@@ -96,13 +74,10 @@ class Option:
 
 @dataclass(frozen=True)
 class Backend:
-    """One backend a plugin offers.
+    """One backend a plugin offers: ``factory(**options)`` builds it (heavy imports inside, so listing stays fast).
 
-    ``factory(**options)`` builds it; heavy imports belong inside the factory
-    so that listing plugins stays fast and a missing dependency only fails
-    when that backend is used. ``options`` declares the keyword options a
-    user may set (``--set sim.<name>=VALUE`` for a simulator, and so on);
-    a backend that declares none takes none from the command line.
+    ``options`` declares what ``--set <section>.<name>=VALUE`` may pass; a
+    backend that declares none takes none from the command line.
     """
 
     kind: ClassVar[str] = "backend"
@@ -115,19 +90,15 @@ class Backend:
 
     def __post_init__(self) -> None:
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
-            raise ValueError(
-                f"{self.kind} backend name {self.name!r} must be a non-empty identifier "
-                "(letters, digits, '_' or '-')"
-            )
+            raise ValueError(f"{self.kind} backend name {self.name!r} must be a non-empty identifier "
+                             "(letters, digits, '_' or '-')")
         object.__setattr__(self, "capabilities", frozenset(self.capabilities))
         object.__setattr__(self, "options", tuple(self.options))
-        seen: set[str] = set()
-        for opt in self.options:
+        for i, opt in enumerate(self.options):
             if not isinstance(opt, Option):
                 raise TypeError(f"{self.kind} {self.name!r}: options must be Option records, got {opt!r}")
-            if opt.name in seen:
+            if opt.name in (o.name for o in self.options[:i]):
                 raise ValueError(f"{self.kind} {self.name!r} declares option {opt.name!r} twice")
-            seen.add(opt.name)
 
     def option(self, name: str) -> Option | None:
         """The declared option ``name``, or None."""
@@ -166,13 +137,11 @@ class RewardBackend(Backend):
 class AgentBackend(Backend):
     """A learning agent (world model + explorer + achiever, or a baseline).
 
-    ``presets`` maps a preset name (``smoke``, ``cpu``, ``paper`` ...) to a
-    complete run config, data the CLI lists and overrides key by key without
-    building the agent; ``trained`` maps a preset to an agent file the plugin
-    ships. ``method(config, choice) -> config`` builds the agent's part of a
-    method from a :class:`poel_core.agent.MethodChoice` (the explorer's reward
-    terms with weights, the episode start); None: the agent has no explorer
-    and keeps its config (the episode start still applies).
+    ``presets``: preset name (``smoke``, ``cpu``, ``paper``) -> a complete run
+    config, data the CLI lists and overrides without building the agent;
+    ``trained``: preset -> an agent file the plugin ships; ``method(config,
+    choice) -> config`` builds the agent's part of a method from a
+    :class:`poel_core.agent.MethodChoice` (None: no explorer, the config is kept).
     """
 
     kind: ClassVar[str] = "agent"
@@ -196,23 +165,8 @@ class TaskBackend(Backend):
     kind: ClassVar[str] = "task"
 
 
-BACKEND_TYPES: dict[str, type[Backend]] = {
-    cls.kind: cls
-    for cls in (
-        SimulatorBackend,
-        DetectorBackend,
-        InterpreterBackend,
-        RewardBackend,
-        AgentBackend,
-        SpeechBackend,
-        TaskBackend,
-    )
-}
-
-
-# --------------------------------------------------------------------------
-# Data records
-# --------------------------------------------------------------------------
+BACKEND_TYPES: dict[str, type[Backend]] = {cls.kind: cls for cls in (
+    SimulatorBackend, DetectorBackend, InterpreterBackend, RewardBackend, AgentBackend, SpeechBackend, TaskBackend)}
 
 
 def _jsonable(value: Any) -> Any:
@@ -238,11 +192,7 @@ class Record:
 
 @dataclass(frozen=True)
 class SceneObject(Record):
-    """An object of the scene as the purpose interpreter sees it.
-
-    ``kind`` is a noun class ("cube", "box"); ``size`` is the full edge
-    lengths in metres (x, y, z).
-    """
+    """An object of the scene as the interpreter sees it: ``kind`` a noun ("cube"), ``size`` full edges (m, x y z)."""
 
     name: str
     colour: str
@@ -252,12 +202,7 @@ class SceneObject(Record):
 
 @dataclass(frozen=True)
 class Detection(Record):
-    """One detected object.
-
-    ``box`` is (x0, y0, x1, y1) in pixels of the frame the detector saw;
-    ``position`` is the 3D centre in world coordinates (m), or None when
-    the detector could not lift the box to 3D.
-    """
+    """One detected object: ``box`` (x0, y0, x1, y1) pixels; ``position`` world centre (m) or None (see detector)."""
 
     label: str
     box: tuple[float, float, float, float]
@@ -293,12 +238,7 @@ class Purpose(Record):
 
 @dataclass(frozen=True)
 class Interpretation(Record):
-    """Which objects serve a purpose, and why.
-
-    ``relevant`` is never silently empty: an interpreter that finds nothing
-    sets ``matched=False`` and says so in ``rationale``; callers decide
-    whether that stops a run.
-    """
+    """Which objects serve a purpose, and why; an interpreter that finds none sets ``matched=False`` and says why."""
 
     purpose: str
     relevant: tuple[str, ...]
@@ -365,7 +305,3 @@ class Frame:
         ids = [i for i, n in self.seg_ids.items() if n == name]
         return np.isin(self.segmentation, ids)
 
-
-def names(objects: Sequence[SceneObject | Detection]) -> tuple[str, ...]:
-    """The names of scene objects or labels of detections, in order."""
-    return tuple(o.name if isinstance(o, SceneObject) else o.label for o in objects)

@@ -4,21 +4,17 @@ Plugins are found through the ``poel`` entry-point group and loaded one by
 one: a plugin that fails to import, declares a misspelled hook, raises from
 a hook (``SystemExit`` included), returns the wrong type or registers a name
 that is already taken is recorded as a :class:`PluginFailure` and skipped,
-so one broken plugin never takes the CLI down. Plugin authors set
-``POEL_STRICT_PLUGINS=1`` to get the original exception instead.
+so one broken plugin never takes the CLI down.
 
-Names are first come, first served, and the order is fixed so that no
-entry-point name can jump the queue: the plugins shipped with POEL
-(:data:`BUILTIN_DISTRIBUTIONS`) load first, then the others by entry-point
-name, and the core's own commands are reserved before any plugin's (see
-:meth:`Registry.reserve_commands`). A plugin that asks for a taken backend
-or command name is refused whole, and its failure names both distributions.
+Names are first come, first served, in a fixed order no entry-point name can
+jump: the plugins shipped with POEL (:data:`BUILTIN_DISTRIBUTIONS`) first,
+then the others by entry-point name; the core's own commands are reserved
+before any plugin's (:meth:`Registry.reserve_commands`). A plugin that asks
+for a taken name is refused whole, and its failure names both distributions.
 
-Environment switches:
-
-* ``POEL_PLUGINS=a,b``: load only these entry points (allow-list);
-* ``POEL_DISABLE_PLUGINS=a,b``: never load these (block-list);
-* ``POEL_STRICT_PLUGINS=1``: re-raise load errors.
+Environment switches: ``POEL_PLUGINS=a,b`` loads only these entry points,
+``POEL_DISABLE_PLUGINS=a,b`` never these, ``POEL_STRICT_PLUGINS=1`` re-raises
+load errors (for plugin authors).
 """
 
 from __future__ import annotations
@@ -34,7 +30,7 @@ import pluggy
 
 from . import hookspecs
 from .errors import DuplicateBackendError, PluginLoadError, PoelError, UnknownBackendError
-from .records import BACKEND_TYPES, Backend
+from .records import BACKEND_TYPES, Backend, Interpretation
 
 ENTRY_POINT_GROUP = "poel"
 ENV_ALLOW = "POEL_PLUGINS"
@@ -64,18 +60,9 @@ class PluginContractError(PoelError):
 
 
 def _clash(cmd: str, other: str) -> bool:
-    """Whether two command names cannot both exist on one command line.
-
-    Equal names clash, and so do a one-word command and a group under that
-    word (``run`` and ``run x``): argparse cannot hold both.
-    """
+    """Whether two command names cannot both exist: equal, or a word and a group under it (``run``, ``run x``)."""
     a, b = cmd.split(), other.split()
     return a == b or (a[0] == b[0] and (len(a) == 1 or len(b) == 1))
-
-
-def _caught(exc: BaseException) -> bool:
-    """Whether a plugin's exception is recorded as its failure (everything but Ctrl-C)."""
-    return not isinstance(exc, KeyboardInterrupt)
 
 
 @dataclass(frozen=True)
@@ -113,20 +100,15 @@ class Command:
 
 def _env_list(name: str) -> set[str] | None:
     raw = os.environ.get(name)
-    if raw is None:
-        return None
-    return {item.strip() for item in raw.split(",") if item.strip()}
-
-
-def _strict_default() -> bool:
-    return os.environ.get(ENV_STRICT, "").strip().lower() in {"1", "true", "yes", "on"}
+    return None if raw is None else {item.strip() for item in raw.split(",") if item.strip()}
 
 
 class Registry:
     """The loaded plugins and their backends, looked up by kind and name."""
 
     def __init__(self, strict: bool | None = None) -> None:
-        self.strict = _strict_default() if strict is None else strict
+        env_strict = os.environ.get(ENV_STRICT, "").strip().lower() in {"1", "true", "yes", "on"}
+        self.strict = env_strict if strict is None else strict
         self.pm = pluggy.PluginManager(hookspecs.PROJECT)
         self.pm.add_hookspecs(hookspecs)
         self.plugins: dict[str, PluginInfo] = {}
@@ -147,13 +129,12 @@ class Registry:
         for ep in sorted(metadata.entry_points(group=group), key=order):
             if (allow is not None and ep.name not in allow) or ep.name in block:
                 continue
-            dist = ep.dist.name if ep.dist is not None else "?"
-            version = ep.dist.version if ep.dist is not None else "?"
+            dist, version = (ep.dist.name, ep.dist.version) if ep.dist is not None else ("?", "?")
             try:
                 module = ep.load()
+            except KeyboardInterrupt:
+                raise
             except BaseException as exc:  # any import-time failure (sys.exit too) is the plugin's, not ours
-                if not _caught(exc):
-                    raise
                 self._fail(ep.name, dist, exc)
                 continue
             self.add_plugin(module, ep.name, dist, version)
@@ -163,9 +144,9 @@ class Registry:
         """Register one plugin object; returns False (and records why) if it fails."""
         try:
             info = self._register(plugin, name, distribution, version)
+        except KeyboardInterrupt:
+            raise
         except BaseException as exc:  # SystemExit from a hook included
-            if not _caught(exc):
-                raise
             if self.pm.get_plugin(name) is plugin:
                 self.pm.unregister(name=name)
             self._drop(name)
@@ -178,15 +159,17 @@ class Registry:
         if name in self.plugins:
             raise DuplicateBackendError(
                 f"a plugin named {name!r} ({distribution}) is already loaded from {self._dists[name]}",
-                "rename one of the entry points",
-            )
+                "rename one of the entry points")
         self._dists[name] = distribution
         self.pm.register(plugin, name=name)
         self.pm.check_pending()  # a misspelled hook name fails here, attributed to this plugin
         info = PluginInfo(name=name, distribution=distribution, version=version)
+
+        def own(hook: str) -> list[Any]:
+            return [i for i in getattr(self.pm.hook, hook).get_hookimpls() if i.plugin is plugin]
+
         for impl_hook, kind in hookspecs.HOOK_KINDS.items():
-            impls = [i for i in getattr(self.pm.hook, impl_hook).get_hookimpls() if i.plugin is plugin]
-            for impl in impls:
+            for impl in own(impl_hook):
                 info.hooks.append(impl_hook)
                 records = impl.function()
                 if records is None or isinstance(records, (str, bytes, Backend)) or not hasattr(records, "__iter__"):
@@ -194,49 +177,43 @@ class Registry:
                                     f"expected a list of {BACKEND_TYPES[kind].__name__}")
                 for record in records:
                     self._add_backend(kind, record, name, info)
-        cmd_impls = [i for i in self.pm.hook.poel_commands.get_hookimpls() if i.plugin is plugin]
-        for impl in cmd_impls:
+
+        def register(cmd: str, help: str, configure: Callable, run: Callable) -> None:
+            if not isinstance(cmd, str) or not cmd.split() or not callable(configure) or not callable(run):
+                raise TypeError(f"poel_commands registered {cmd!r}: expected a command name, a help text "
+                                "and two callables (configure, run)")
+            cmd = " ".join(cmd.split())
+            taken = self.reserved | {c: v.plugin for c, v in self.commands.items()}
+            other = next((o for o in taken if _clash(cmd, o)), None)
+            if other is not None:
+                raise self._clash_error(cmd, name, other, taken[other])
+            self.commands[cmd] = Command(cmd, str(help), configure, run, name)
+            info.commands.append(cmd)
+
+        for impl in own("poel_commands"):
             info.hooks.append("poel_commands")
-
-            def register(cmd: str, help: str, configure: Callable, run: Callable) -> None:
-                if not isinstance(cmd, str) or not cmd.split() or not callable(configure) or not callable(run):
-                    raise TypeError(f"poel_commands registered {cmd!r}: expected a command name, a help text "
-                                    "and two callables (configure, run)")
-                cmd = " ".join(cmd.split())
-                taken = self._command_owner(cmd)
-                if taken is not None:
-                    raise DuplicateBackendError(
-                        f"command {cmd!r} of plugin {name!r} ({distribution}) clashes with {taken[0]!r} of "
-                        f"{taken[1]!r} ({self._dists.get(taken[1], '?')})",
-                        f"rename the command, or disable the plugin with {ENV_BLOCK}={name}",
-                    )
-                self.commands[cmd] = Command(cmd, str(help), configure, run, name)
-                info.commands.append(cmd)
-
             impl.function(register)
         return info
+
+    def _clash_error(self, cmd: str, plugin: str, other: str, owner: str) -> DuplicateBackendError:
+        return DuplicateBackendError(
+            f"command {cmd!r} of plugin {plugin!r} ({self._dists.get(plugin, '?')}) clashes with {other!r} of "
+            f"{owner!r} ({self._dists.get(owner, '?')})",
+            f"rename the command, or disable the plugin with {ENV_BLOCK}={plugin}")
 
     def _add_backend(self, kind: str, record: object, plugin: str, info: PluginInfo) -> None:
         expected = BACKEND_TYPES[kind]
         if not isinstance(record, expected):
-            raise TypeError(
-                f"hook for {kind}s returned {type(record).__name__}, expected {expected.__name__}"
-            )
+            raise TypeError(f"hook for {kind}s returned {type(record).__name__}, expected {expected.__name__}")
         table = self._backends[kind]
         if record.name in table:
             other = table[record.name][1]
             raise DuplicateBackendError(
                 f"{kind} {record.name!r} from plugin {plugin!r} ({self._dists.get(plugin, '?')}) is already "
                 f"registered by plugin {other!r} ({self._dists.get(other, '?')})",
-                f"rename one of them, or disable one with {ENV_BLOCK}={plugin}",
-            )
+                f"rename one of them, or disable one with {ENV_BLOCK}={plugin}")
         table[record.name] = (record, plugin)
         info.backends.append(record)
-
-    def _command_owner(self, cmd: str) -> tuple[str, str] | None:
-        """The taken command (and its owner) that ``cmd`` clashes with, reserved ones first; None if free."""
-        taken = self.reserved | {c: v.plugin for c, v in self.commands.items()}
-        return next(((other, owner) for other, owner in taken.items() if _clash(cmd, other)), None)
 
     def reserve_commands(self, names: Iterable[str], owner: str = "core") -> None:
         """Reserve the core's command names: every plugin that registered a clashing one is refused whole.
@@ -246,17 +223,13 @@ class Registry:
         """
         for cmd in names:
             self.reserved[" ".join(cmd.split())] = owner
-        clashes = {}
+        clashes: dict[str, tuple[str, str]] = {}
         for cmd, command in self.commands.items():
             other = next((o for o in self.reserved if _clash(cmd, o)), None)
-            if other is not None and command.plugin not in clashes:
-                clashes[command.plugin] = (cmd, other)
+            if other is not None:
+                clashes.setdefault(command.plugin, (cmd, other))
         for plugin, (cmd, other) in sorted(clashes.items()):
-            dist, who = self._dists.get(plugin, "?"), self.reserved[other]
-            self.refuse(plugin, DuplicateBackendError(
-                f"command {cmd!r} of plugin {plugin!r} ({dist}) clashes with {other!r} of {who!r} "
-                f"({self._dists.get(who, '?')})",
-                f"rename the command, or disable the plugin with {ENV_BLOCK}={plugin}"))
+            self.refuse(plugin, self._clash_error(cmd, plugin, other, self.reserved[other]))
 
     def refuse(self, plugin: str, exc: BaseException) -> None:
         """Unload a registered plugin whole and record ``exc`` as its failure (e.g. its command's set-up raised)."""
@@ -276,10 +249,8 @@ class Registry:
 
     def _fail(self, name: str, distribution: str, exc: BaseException) -> None:
         if self.strict:
-            raise PluginLoadError(
-                f"plugin {name!r} ({distribution}) failed to load: {exc}",
-                f"unset {ENV_STRICT} to skip broken plugins",
-            ) from exc
+            raise PluginLoadError(f"plugin {name!r} ({distribution}) failed to load: {exc}",
+                                  f"unset {ENV_STRICT} to skip broken plugins") from exc
         detail = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         self.failures.append(PluginFailure(name, distribution, f"{type(exc).__name__}: {exc}", detail))
 
@@ -296,8 +267,8 @@ class Registry:
         table = self._table(kind)
         if name not in table:
             choices = ", ".join(sorted(table)) or "(none installed)"
-            failed = [f.plugin for f in self.failures]
-            hint = f"failed plugins: {', '.join(failed)}; see 'poel plugins'" if failed else "see 'poel plugins'"
+            failed = ", ".join(f.plugin for f in self.failures)
+            hint = f"failed plugins: {failed}; see 'poel plugins'" if failed else "see 'poel plugins'"
             raise UnknownBackendError(f"unknown {kind} {name!r}; choose one of: {choices}", hint)
         return table[name][0]
 
@@ -328,8 +299,6 @@ class Registry:
 
     def check_interpretation(self, name: str, result: Any) -> Any:
         """``result`` of interpreter ``name``'s ``interpret()``, refused unless it is an Interpretation."""
-        from .records import Interpretation
-
         if not isinstance(result, Interpretation):
             raise self.contract_error("interpreter", name,
                                       f"interpret() returned {type(result).__name__}, expected an Interpretation")
@@ -337,50 +306,20 @@ class Registry:
 
     def _table(self, kind: str) -> dict[str, tuple[Backend, str]]:
         if kind not in self._backends:
-            raise UnknownBackendError(
-                f"unknown plugin kind {kind!r}; choose one of: {', '.join(sorted(self._backends))}"
-            )
+            kinds = ", ".join(sorted(self._backends))
+            raise UnknownBackendError(f"unknown plugin kind {kind!r}; choose one of: {kinds}")
         return self._backends[kind]
 
     def describe(self) -> list[dict[str, Any]]:
         """Every plugin, loaded or failed, as JSON-able rows (for ``poel plugins``)."""
-        rows: list[dict[str, Any]] = []
-        for info in sorted(self.plugins.values(), key=lambda i: i.name):
-            rows.append(
-                {
-                    "plugin": info.name,
-                    "distribution": info.distribution,
-                    "version": info.version,
-                    "status": "ok",
-                    "backends": [
-                        {
-                            "kind": b.kind,
-                            "name": b.name,
-                            "description": b.description,
-                            "capabilities": sorted(b.capabilities),
-                            "options": [o.to_dict() for o in b.options],
-                        }
-                        for b in info.backends
-                    ],
-                    "commands": info.commands,
-                    "hooks": sorted(set(info.hooks)),
-                    "error": None,
-                }
-            )
-        for fail in self.failures:
-            rows.append(
-                {
-                    "plugin": fail.plugin,
-                    "distribution": fail.distribution,
-                    "version": None,
-                    "status": "failed",
-                    "backends": [],
-                    "commands": [],
-                    "hooks": [],
-                    "error": fail.error,
-                }
-            )
-        return rows
+        rows = [{"plugin": info.name, "distribution": info.distribution, "version": info.version, "status": "ok",
+                 "backends": [{"kind": b.kind, "name": b.name, "description": b.description,
+                               "capabilities": sorted(b.capabilities), "options": [o.to_dict() for o in b.options]}
+                              for b in info.backends],
+                 "commands": info.commands, "hooks": sorted(set(info.hooks)), "error": None}
+                for info in sorted(self.plugins.values(), key=lambda i: i.name)]
+        return rows + [{"plugin": f.plugin, "distribution": f.distribution, "version": None, "status": "failed",
+                        "backends": [], "commands": [], "hooks": [], "error": f.error} for f in self.failures]
 
 
 _REGISTRY: Registry | None = None
@@ -397,10 +336,6 @@ def get_registry(reload: bool = False) -> Registry:
 def create(kind: str, name: str, **options: Any) -> Any:
     """Shortcut: build a backend from the process-wide registry."""
     return get_registry().create(kind, name, **options)
-
-
-def iter_backends(kind: str) -> Iterable[Backend]:
-    return get_registry().backends(kind)
 
 
 class RunHooks:
@@ -420,8 +355,7 @@ class RunHooks:
             if any(c.name in hookspecs.RUN_HOOKS for c in reg.pm.get_hookcallers(plugin) or ()):
                 self.pm.register(plugin, name=name)
         for i, cb in enumerate(callbacks):
-            name = f"run-callback-{i}-{type(cb).__name__}"
-            self.pm.register(cb, name=name)
+            self.pm.register(cb, name=f"run-callback-{i}-{type(cb).__name__}")
             if not self.pm.get_hookcallers(cb):
                 raise TypeError(f"run callback {type(cb).__name__} implements no run hook: mark its methods with "
                                 f"@hookimpl and name them after one of {', '.join(hookspecs.RUN_HOOKS)}")

@@ -65,27 +65,19 @@ def check_interpreter(interpreter: Any, capabilities: Collection[str] = ()) -> N
     interpreter_answers(interpreter, "learn to play with the yellow ball", UNFAMILIAR_SCENE)
     if "exact" in capabilities:
         check_interpreter_exact(interpreter)
-        for purpose in MULTI_OBJECT_PURPOSES:
-            check_multi_object_exact(interpreter, purpose)
-
-
-def check_multi_object_exact(interpreter: Any, purpose: str) -> None:
-    """A purpose over several objects (or all but some) selects exactly that set, each object once."""
-    want = MULTI_OBJECT_PURPOSES[purpose]
-    got = interpreter_answers(interpreter, purpose)
-    assert got.matched and set(got.relevant) == set(want), f"{purpose!r}: expected {want}, got {got.relevant}"
 
 
 def check_interpreter_exact(interpreter: Any) -> None:
-    """The paper's purposes, answered exactly (for interpreters that claim ``exact``)."""
+    """The paper's purposes and the multi-object ones, answered exactly (for interpreters that claim ``exact``)."""
     expect = {
         "learn to manipulate blue objects": ("blue_cube",),
         "Learn to lift the RED cube!": ("red_cube",),
         "play with everything except the green one": ("red_cube", "blue_cube", "left_box", "right_box"),
+        **MULTI_OBJECT_PURPOSES,  # several objects, or all but some, as exact sets
     }
     for purpose, names in expect.items():
         got = interpreter_answers(interpreter, purpose)
-        assert set(got.relevant) == set(names), f"{purpose!r}: expected {names}, got {got.relevant}"
+        assert got.matched and set(got.relevant) == set(names), f"{purpose!r}: expected {names}, got {got.relevant}"
     none = interpreter_answers(interpreter, "learn to juggle flaming torches")
     assert not none.matched, "a purpose about no scene object must give matched=False"
     ball = interpreter_answers(interpreter, "learn to play with the yellow ball", UNFAMILIAR_SCENE)
@@ -105,6 +97,7 @@ def check_simulator(sim: Any, capabilities: Collection[str] = ()) -> None:
 
 
 def check_reset_matches_scene(sim: Any, tol: float = 0.005) -> None:
+    """After ``reset`` every cube is at its scene position and the joints are home."""
     state = sim.reset(seed=0)
     for cube in sim.scene.cubes:
         err = np.linalg.norm(state.position(cube.name) - np.array(cube.position))
@@ -230,13 +223,12 @@ def check_reward(term: Any, capabilities: Collection[str] = ()) -> None:
     assert isinstance(getattr(term, "needs", None), frozenset), "a reward term needs 'needs' (a frozenset)"
     assert isinstance(getattr(term, "learned", None), bool), "a reward term needs 'learned' (a bool)"
     ctx = reward_context()
-    r = _as_numpy(term(reward_batch((8,)), ctx))
-    assert r.shape == (8,), f"reward for a (8,) batch must have shape (8,), got {r.shape}"
-    assert np.all(np.isfinite(r)), "reward has NaN or inf"
-    if "binary" in capabilities:
-        assert set(np.unique(r)) <= {0.0, 1.0}, f"a binary term returned {np.unique(r)}"
-    r2 = _as_numpy(term(reward_batch((2, 8)), ctx))
-    assert r2.shape == (2, 8), f"reward for a (2, 8) batch must have shape (2, 8), got {r2.shape}"
+    for lead in ((8,), (2, 8)):
+        r = _as_numpy(term(reward_batch(lead), ctx))
+        assert r.shape == lead, f"reward for a {lead} batch must have shape {lead}, got {r.shape}"
+        assert np.all(np.isfinite(r)), "reward has NaN or inf"
+        if "binary" in capabilities:
+            assert set(np.unique(r)) <= {0.0, 1.0}, f"a binary term returned {np.unique(r)}"
 
 
 def check_reward_torch(term: Any, capabilities: Collection[str] = ()) -> None:

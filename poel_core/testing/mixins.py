@@ -29,8 +29,6 @@ class InterpreterConformance:
         if "exact" not in self.capabilities:
             pytest.skip("backend does not claim the 'exact' capability")
         checks.check_interpreter_exact(interpreter)
-        for purpose in checks.MULTI_OBJECT_PURPOSES:  # several objects, or all but some, as exact sets
-            checks.check_multi_object_exact(interpreter, purpose)
 
 
 class SimulatorConformance:

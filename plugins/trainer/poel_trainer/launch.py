@@ -71,8 +71,9 @@ class LaunchSpec:
 
 def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any, options: BackendOptions) -> dict[str, Any]:
     """Detections (and, for purpose methods, the interpretation) on the scene's first frame."""
-    from poel_core.purpose import run_pipeline, transcribe
     from poel_core.registry import get_registry
+
+    from .pipeline import run_pipeline, transcribe
 
     scene = get_task().scene
     text, source = spec.purpose, "text"

@@ -1,9 +1,10 @@
 """The purpose pipeline: purpose text (or speech) + first frame -> detections -> relevant objects.
 
-This is what ``poel purpose --detector`` and ``poel run --purpose`` share: the
-detector sees the scene once, the interpreter picks the objects that serve
-the purpose, and a purpose that selects nothing stops with the list of what
-was detected instead of starting a run that would ignore the user.
+This is how ``poel run --purpose`` (and every run of ``poel experiment``)
+starts, in :mod:`poel_trainer.launch`: the detector sees the scene once, the
+interpreter picks the objects that serve the purpose, and a purpose that
+selects nothing stops with the list of what was detected instead of starting
+a run that would ignore the user.
 """
 
 from __future__ import annotations
@@ -12,9 +13,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import PoelError
-from .records import Detection, Interpretation, SceneObject
-from .registry import Registry, get_registry
+from poel_core.errors import PoelError
+from poel_core.records import Detection, Interpretation, SceneObject
+from poel_core.registry import Registry, get_registry
 
 
 @dataclass
@@ -45,7 +46,7 @@ def transcribe(audio: str, objects: Sequence[SceneObject], speech: str = "whispe
 
     ``options`` go to the speech backend's factory.
     """
-    from .speech import scene_vocabulary
+    from poel_core.speech import scene_vocabulary
 
     reg = registry or get_registry()
     stt = reg.create("speech", speech, **(options or {}))
