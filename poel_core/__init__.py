@@ -1,12 +1,8 @@
 """POEL kernel: hook specs, plugin registry, records, backend protocols, options, the CLI skeleton and the kit.
 
 It holds no task and no trainer: the paper's tabletop (``poel-task-tabletop``)
-and the trainer (``poel-trainer``) are plugins like every backend, found
-through the ``poel`` entry points.
-
-Plugins import what they need from here::
-
-    from poel_core import hookimpl, SimulatorBackend
+and the trainer (``poel-trainer``) are plugins like every backend. Plugins
+import what they need from here (``from poel_core import hookimpl, SimulatorBackend``).
 """
 
 from __future__ import annotations

@@ -1,18 +1,13 @@
 """What an agent plugin offers to the run loop (a structural protocol).
 
-The run loop (:mod:`poel_trainer.run`) owns everything that does not depend on
-the learning method: the environment, the replay buffer, the schedule,
-checkpoints, evaluation and logs. An agent only decides actions and learns
-from replay batches, so a new method (or a baseline) needs nothing else.
-
-An agent backend's factory is called as ``factory(spec=EnvSpec, config=dict,
-device=str)``; its record declares ``presets``: a mapping from preset name
-(``smoke``, ``cpu``, ``paper``, ...) to a complete run configuration (see
-:func:`poel_trainer.run.config.base_config`), so presets stay data that the CLI
-can list and override key by key without building the agent. A method (LEXA,
-POEL ...) reaches the agent as a :class:`MethodChoice` through the record's
-``method(config, choice)``: the agent builds its own config from it, nobody
-else edits it.
+The run loop (:mod:`poel_trainer.run`) owns the environment, replay,
+schedule, checkpoints, evaluation and logs; an agent only decides actions
+and learns from replay batches. Its factory is called as
+``factory(spec=EnvSpec, config=dict, device=str, seed=int)``; its record's
+``presets`` are complete run configs (:func:`poel_trainer.run.config.base_config`).
+A method (LEXA, POEL ...) reaches the agent as a :class:`MethodChoice`
+through the record's ``method(config, choice)``: the agent builds its own
+config from it, nobody else edits it.
 """
 
 from __future__ import annotations
@@ -31,10 +26,9 @@ MODES = ("explore", "achieve", "eval")
 
 @dataclass(frozen=True)
 class MethodChoice:
-    """What a method asks of an agent: the explorer's reward terms with their weights, and the episode start.
+    """What a method asks of an agent: ``rewards`` (reward backend name -> weight in the explorer's sum).
 
-    ``rewards`` maps a reward backend's name to its weight in the explorer's
-    sum; ``start`` is the episode start (``home``, ``near_relevant``,
+    ``start`` is the episode start (``home``, ``near_relevant``,
     ``near_detected``), which the run loop applies.
     """
 
@@ -45,11 +39,10 @@ class MethodChoice:
 
 @dataclass(frozen=True)
 class EnvSpec:
-    """The shapes an agent is built for.
+    """The shapes an agent is built for: ``observation`` key -> (shape, dtype name).
 
-    ``observation`` maps observation keys to (shape, dtype name), e.g.
-    ``{"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}`` in
-    ``state`` mode or ``{"image": ((64, 64, 3), "uint8"), ...}`` in ``pixels``.
+    E.g. ``{"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}``
+    in ``state`` mode, ``{"image": ((64, 64, 3), "uint8"), ...}`` in ``pixels``.
     """
 
     obs_mode: str
@@ -60,24 +53,15 @@ class EnvSpec:
 
     @classmethod
     def from_env(cls, env: Any) -> EnvSpec:
-        """Read the spec off a :class:`poel_task_tabletop.env.TabletopEnv`."""
+        """Read the spec off a task's environment (e.g. :class:`poel_task_tabletop.env.TabletopEnv`)."""
         obs = {k: (tuple(int(d) for d in s.shape), np.dtype(s.dtype).name) for k, s in env.observation_space.items()}
-        return cls(
-            obs_mode=env.obs_mode,
-            observation=obs,
-            action_dim=int(env.action_space.shape[0]),
-            episode_length=int(env.episode_length),
-            object_names=tuple(c.name for c in env.scene.cubes),
-        )
+        return cls(obs_mode=env.obs_mode, observation=obs, action_dim=int(env.action_space.shape[0]),
+                   episode_length=int(env.episode_length), object_names=tuple(c.name for c in env.scene.cubes))
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "obs_mode": self.obs_mode,
-            "observation": {k: [list(s), d] for k, (s, d) in self.observation.items()},
-            "action_dim": self.action_dim,
-            "episode_length": self.episode_length,
-            "object_names": list(self.object_names),
-        }
+        return {"obs_mode": self.obs_mode, "observation": {k: [list(s), d] for k, (s, d) in self.observation.items()},
+                "action_dim": self.action_dim, "episode_length": self.episode_length,
+                "object_names": list(self.object_names)}
 
 
 @dataclass

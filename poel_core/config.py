@@ -1,7 +1,7 @@
-"""Run configuration: named presets plus dotted ``key=value`` overrides.
+"""Config overrides: dotted ``key=value`` items, type-checked against a preset.
 
-Unknown keys are errors (with the closest valid key as the fix), because a
-typo silently ignored would make an experiment run with defaults.
+An unknown key is an error naming the closest valid one: a typo silently
+ignored would make an experiment run with defaults.
 """
 
 from __future__ import annotations

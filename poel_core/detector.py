@@ -1,8 +1,4 @@
-"""What an object detector offers.
-
-The factory is called as ``factory(**options)`` with the options declared in
-its record (``--set detector.<name>=VALUE``). The conventions a detection
-meets, so that the interpreter and the purpose rewards can use it:
+"""What an object detector offers: ``factory(**options)`` (``--set detector.<name>=VALUE``) and these conventions.
 
 * ``label`` is the scene object's name (``scene.objects[i].name``, e.g.
   ``blue_cube``) when the detector knows it, else ``<colour>_<kind>``;
@@ -22,12 +18,9 @@ from .records import Detection, Frame
 
 @runtime_checkable
 class Detector(Protocol):
-    """Frame -> detections with 3D positions.
+    """Frame -> detections; ``simulator`` is for detectors that read ground truth (``oracle``), else ignored.
 
-    ``frame.depth`` and ``frame.camera`` let a detector lift a box to a world
-    position; ``simulator`` is passed for detectors that read ground truth
-    (the ``oracle`` detector; ``simulator.scene`` is the scene it sees) and is
-    ignored by learned ones. An empty list means nothing was found.
+    An empty list means nothing was found.
     """
 
     name: str

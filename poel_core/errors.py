@@ -1,9 +1,6 @@
-"""Errors that carry a fix.
+"""Errors that carry a fix: the CLI prints ``error: <message> (<hint>)`` on one line and exits 2.
 
-Every error a user can cause derives from :class:`PoelError` and carries a
-``hint`` saying how to fix it. The CLI prints ``error: <message>`` plus the
-hint on one line and exits with code 2, so scripts can tell a usage problem
-from a crash.
+So scripts can tell a usage problem from a crash.
 """
 
 from __future__ import annotations

@@ -114,7 +114,11 @@ def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: b
     ``rundir`` is the run directory (``rundir.path``, ``rundir.write_json(name,
     data)``), ``config`` the run's resolved config, ``step`` the env step the
     loop continues from (0 for a new run), ``resumed`` whether it continues
-    an earlier run.
+    an earlier run. Example (write a file beside run.json)::
+
+        @hookimpl
+        def poel_run_start(rundir, step):
+            rundir.write_json("started.json", {"step": step})
     """
 
 
@@ -127,7 +131,11 @@ def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | 
     {name: (3,)}, ``labels``, ``state``, ``t``) and the episode's ``plan``
     (``plan.mode``: ``"explore"``, ``"achieve"`` ...). Every field must have
     the same shape at every step (the replay stores (T, ...) arrays); the
-    fields of all implementations are merged.
+    fields of all implementations are merged. Example::
+
+        @hookimpl
+        def poel_step_fields(info):
+            return {"ee_height": np.float32(info["ee_position"][2])}
     """
 
 
@@ -137,7 +145,11 @@ def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, fl
 
     ``summary`` holds the loop's own numbers for the episode (``episode/length``,
     ``episode/mode_<mode>`` ...), ``step`` the env step reached; the returned
-    numbers are logged with them at the next logging step.
+    numbers are logged with them at the next logging step. Example::
+
+        @hookimpl
+        def poel_episode_end(summary):
+            return {"episodes/long": float(summary["episode/length"] >= 50)}
     """
 
 
@@ -146,7 +158,11 @@ def poel_run_end(rundir: Any, step: int, result: Mapping[str, Any] | None) -> No
     """When the loop returns (its steps reached, or ``run.time_limit``): after the final checkpoint.
 
     ``result`` is the final evaluation (``categories``, ``goals``) or None
-    when the run has none. Not called when the loop stops with an error.
+    when the run has none. Not called when the loop stops with an error. Example::
+
+        @hookimpl
+        def poel_run_end(rundir, result):
+            print("reaching:", (result or {}).get("categories", {}).get("reaching"))
     """
 
 

@@ -1,9 +1,7 @@
 """What a purpose interpreter offers, and the checks every interpreter's output passes.
 
-The factory is called as ``factory(**options)`` with the options declared in
-its record (``--set interpreter.<name>=VALUE``, e.g. ``interpreter.model=PATH``);
-a backend that reads environment variables declares them as each option's
-``env`` fallback, so a run saves what it used in ``run.json``.
+The factory is called as ``factory(**options)`` (``--set interpreter.<name>=VALUE``,
+e.g. ``interpreter.model=PATH``); environment variables are only options' ``env`` fallbacks.
 """
 
 from __future__ import annotations
@@ -18,15 +16,11 @@ from .records import Interpretation, SceneObject
 
 @runtime_checkable
 class Interpreter(Protocol):
-    """Purpose + detected objects (+ the scene image) -> which objects serve the purpose.
+    """Purpose + detected objects (in the detector's order) + the (H, W, 3) uint8 frame or None -> Interpretation.
 
-    ``objects`` are the detected objects in the detector's order (``name``,
-    ``colour``, ``kind``, ``size`` in metres). ``image`` is the scene camera's
-    (H, W, 3) uint8 RGB frame when the caller has one; text-only
-    interpreters ignore it. ``Interpretation.interpreter`` names the backend
-    that answered and ``model`` the model, if any. The result must name only objects from
-    ``objects`` and must set ``matched=False`` rather than return an empty
-    selection as if it were an answer.
+    The result names only objects of ``objects``, sets ``matched=False``
+    rather than return an empty selection, and names the backend that
+    answered (``interpreter``) and its ``model``, if any.
     """
 
     name: str

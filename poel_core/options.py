@@ -1,15 +1,14 @@
 """The option channel: ``--set sim.<key>=V`` (and ``detector.``, ``interpreter.``, ``speech.``) to a factory.
 
-Every command that builds a backend (``poel run``, ``experiment``,
-``purpose``, ``listen``, ``eval``) passes its ``--set`` items through
-:func:`split`: items whose first part names a backend section become that
-backend's options, the rest stay config overrides (``agent.*``, ``run.*``,
-...). :func:`resolve` checks each option against the backend record's
-declared :class:`~poel_core.records.Option` list (an unknown key or a bad
-value is a :class:`~poel_core.errors.ConfigError` naming the choices),
-fills in declared environment-variable fallbacks, and returns the keyword
-arguments for the factory. The result is plain JSON, saved in ``run.json``
-as ``options`` and read back by ``--resume`` and ``poel eval``.
+Every command that builds a backend passes its ``--set`` items through
+:func:`split`: an item whose first part names a backend section is that
+backend's option, the rest stay config overrides (``agent.*``, ``run.*``).
+:func:`resolve` checks each option against the record's declared
+:class:`~poel_core.records.Option` list (an unknown key or a bad value is a
+:class:`~poel_core.errors.ConfigError` naming the choices), fills in the
+declared environment fallbacks and returns the factory's keyword arguments:
+plain JSON, saved in ``run.json`` as ``options`` and read back by
+``--resume`` and ``poel eval``.
 """
 
 from __future__ import annotations
@@ -39,38 +38,33 @@ def split(items: Iterable[str]) -> tuple[dict[str, dict[str, str]], list[str]]:
         section, dot, name = key.strip().partition(".")
         if section not in SECTIONS:
             rest.append(item)
-            continue
-        if not eq or not dot or not name:
+        elif not eq or not dot or not name:
             raise ConfigError(f"option {item!r} is not {section}.KEY=VALUE", f"write it as --set {section}.key=value")
-        sets.setdefault(section, {})[name.strip()] = raw
+        else:
+            sets.setdefault(section, {})[name.strip()] = raw
     return sets, rest
 
 
 def resolve(backend: Backend, given: Mapping[str, Any], section: str,
             env: Mapping[str, str] | None = None) -> dict[str, Any]:
-    """The factory keyword options of ``backend``: ``given`` checked and typed, plus environment fallbacks.
-
-    ``given`` holds CLI strings or JSON values (from ``run.json``). A key the
-    record does not declare is an error listing the declared ones.
-    """
+    """``given`` (CLI strings or JSON values from run.json) checked and typed, plus environment fallbacks."""
     env = os.environ if env is None else env
     declared = {o.name: o for o in backend.options}
+    label = f"{backend.kind} {backend.name!r}"
     out: dict[str, Any] = {}
     for key, raw in given.items():
         opt = declared.get(key)
+        if opt is None and not declared:
+            raise ConfigError(f"{label} takes no options (got {section}.{key})",
+                              f"drop --set {section}.{key}; 'poel plugins' lists each backend's options")
         if opt is None:
-            label = f"{backend.kind} {backend.name!r}"
-            if not declared:
-                raise ConfigError(f"{label} takes no options (got {section}.{key})",
-                                  f"drop --set {section}.{key}; 'poel plugins' lists each backend's options")
             close = difflib.get_close_matches(key, list(declared), n=1)
             hint = (f"did you mean {section}.{close[0]}? " if close else "") + "choose one of: " + ", ".join(declared)
             raise ConfigError(f"{label} has no option {key!r}", hint)
         try:
             out[key] = opt.parse(raw, f"{section}.{key}")
         except ValueError as exc:
-            raise ConfigError(str(exc), f"see the options of {backend.kind} {backend.name!r} in 'poel plugins'") \
-                from None
+            raise ConfigError(str(exc), f"see the options of {label} in 'poel plugins'") from None
     for opt in backend.options:
         if opt.name not in out and opt.env and env.get(opt.env):
             try:
@@ -85,8 +79,7 @@ def resolve_all(sets: Mapping[str, Mapping[str, Any]], backends: Mapping[str, st
     """Options of every section in ``backends`` (section -> backend name), all checked before any is built.
 
     ``saved`` (a resumed run's ``options``) comes first, ``sets`` override
-    it. A section set on the command line whose backend the command does
-    not name is an error.
+    it; a section set whose backend the command does not name is an error.
     """
     if registry is None:
         from .registry import get_registry
@@ -100,13 +93,11 @@ def resolve_all(sets: Mapping[str, Mapping[str, Any]], backends: Mapping[str, st
     for section, name in backends.items():
         given = dict((saved or {}).get(section, {})) | dict(sets.get(section, {}))
         try:
-            backend = registry.get(SECTIONS[section], name)
+            out[section] = resolve(registry.get(SECTIONS[section], name), given, section)
         except UnknownBackendError:
             if given:
                 raise
             out[section] = {}  # not installed and not configured: the command fails only if it builds it
-            continue
-        out[section] = resolve(backend, given, section)
     return out
 
 
@@ -119,15 +110,12 @@ def setting_key(kind: str, backend: str, option: str) -> str:
     """The ``--set`` key of one declared option, as ``poel plugins`` prints it.
 
     Reward terms are configured inside the agent's config (the method writes
-    their declared defaults to ``agent.explorer.reward_options.<term>``), so
-    ``--set agent.explorer.reward_options.purpose_proximity.soft=true`` reaches them.
+    their declared defaults to ``agent.explorer.reward_options.<term>``).
     """
     section = next((s for s, k in SECTIONS.items() if k == kind), None)
     if section is not None:
         return f"{section}.{option}"
-    if kind == "reward":
-        return f"agent.explorer.reward_options.{backend}.{option}"
-    return option
+    return f"agent.explorer.reward_options.{backend}.{option}" if kind == "reward" else option
 
 
 def interpreter_shorthand(options: Iterable[str]) -> list[str]:

@@ -199,6 +199,13 @@ class SceneObject(Record):
     kind: str
     size: tuple[float, float, float]
 
+    @classmethod
+    def named(cls, name: str, scene_objects: Sequence[SceneObject] = ()) -> SceneObject:
+        """The object ``name`` of ``scene_objects``, else one read off the name ("yellow_ball" -> yellow, ball)."""
+        known = next((o for o in scene_objects if o.name == name), None)
+        head, _, tail = name.partition("_")
+        return known or cls(name, head if tail else "", tail or head, (0.0, 0.0, 0.0))
+
 
 @dataclass(frozen=True)
 class Detection(Record):
@@ -219,12 +226,8 @@ class Detection(Record):
         simulator's ``scene.objects``, passed by the caller: a record holds no
         scene), else from the label itself ("yellow_ball" -> yellow, ball).
         """
-        known = {o.name: o for o in scene_objects}.get(self.label)
-        head, _, tail = self.label.partition("_")
-        colour = self.colour or (known.colour if known else (head if tail else ""))
-        kind = self.kind or (known.kind if known else (tail or head))
-        size = known.size if known else (0.0, 0.0, 0.0)
-        return SceneObject(name=self.label, colour=colour, kind=kind, size=size)
+        base = SceneObject.named(self.label, scene_objects)
+        return SceneObject(self.label, self.colour or base.colour, self.kind or base.kind, base.size)
 
 
 @dataclass(frozen=True)

@@ -1,18 +1,16 @@
 """What a simulator backend must offer (a structural protocol), and the conventions it must meet.
 
-The Gymnasium environment, goal rendering, the scripted controller and the
-cross-backend tests use only this interface, so a new physics engine needs
-nothing else to join. Goals, success tests and purpose labels are computed
-by the core from :class:`SimState`, so they mean the same thing on every
-backend only if every backend meets these conventions (the conformance kit,
-:mod:`poel_core.testing`, checks them; the cross-backend tests compare a
-backend with PyBullet):
+The environment, goal rendering and the scripted controller use only this
+interface. Goals, success tests and labels are computed from
+:class:`SimState`, so they mean the same on every backend only if every
+backend meets these conventions (the kit, :mod:`poel_core.testing`, checks
+them; the cross-backend checks compare a backend with PyBullet):
 
 Scene
-    The factory is called as ``factory(scene=SCENE, **options)`` and builds
-    exactly that scene (the task's, ``poel_core.task.get_task(name).scene``;
-    the tabletop's is :class:`poel_task_tabletop.scene.Scene`), exposed as ``self.scene``; the scene is passed, never
-    looked up. Every object of ``scene.objects`` exists under its ``name``.
+    ``factory(scene=SCENE, **options)`` builds exactly that scene (the
+    task's, ``get_task(name).scene``; the tabletop's is
+    :class:`poel_task_tabletop.scene.Scene`), exposed as ``self.scene``: passed,
+    never looked up. Every object of ``scene.objects`` exists under its ``name``.
 Units and frames
     Metres, radians, seconds. World frame: z up, the table top at z = 0,
     the robot base at the origin facing +x. ``step(n)`` advances ``n``
@@ -45,8 +43,7 @@ Rendering
     its segmentation mask.
 
 Capabilities (strings in the backend record) announce the optional parts:
-``"depth"``, ``"segmentation"``, ``"set_state"``; options a user may set go in
-the record's ``options`` (``--set sim.<name>=VALUE``).
+``"depth"``, ``"segmentation"``, ``"set_state"``.
 """
 
 from __future__ import annotations
@@ -62,11 +59,7 @@ from .state import SimState
 
 @runtime_checkable
 class Simulator(Protocol):
-    """A headless physics scene of the POEL tabletop.
-
-    Capabilities (strings in the backend record) announce optional parts:
-    ``"depth"``, ``"segmentation"``, ``"set_state"``.
-    """
+    """A headless physics scene built from a task's scene (see the conventions above)."""
 
     scene: Any  # the task's scene: cubes, boxes, robot, camera, physics_hz, substeps, objects
 

@@ -25,14 +25,11 @@ PURPOSE_PRONOUNS = ("it", "them")
 
 @runtime_checkable
 class SpeechToText(Protocol):
-    """Audio -> purpose text. ``vocabulary`` lists scene words to favour (may be ignored).
+    """Audio (a WAV/FLAC/AIFF path) -> a :class:`Purpose`; ``vocabulary`` lists scene words to favour.
 
-    The factory is called as ``factory(**options)`` with the options declared
-    in its record (``--set speech.<name>=VALUE``; ``poel listen`` also passes
-    ``mode``). ``audio`` is a path to a WAV/FLAC/AIFF file (a plugin may also
-    accept its own in-memory clip). The result is a :class:`Purpose` with
-    ``source="speech"`` and ``confidence`` in [0, 1] or None; an utterance
-    that is not understood is an error, not an empty text.
+    ``factory(**options)`` (``--set speech.<name>=VALUE``; ``poel listen`` also
+    passes ``mode``). The result has ``source="speech"`` and ``confidence`` in
+    [0, 1] or None; an utterance not understood is an error, not an empty text.
     """
 
     name: str

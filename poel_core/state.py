@@ -40,32 +40,19 @@ class SimState:
             raise KeyError(f"no object {name!r} in the state; objects: {sorted(self.objects)}") from None
 
     def copy(self) -> SimState:
-        return SimState(
-            np.array(self.joints, dtype=float),
-            float(self.gripper),
-            np.array(self.ee_position, dtype=float),
-            {k: v.copy() for k, v in self.objects.items()},
-        )
+        return SimState(np.array(self.joints, dtype=float), float(self.gripper),
+                        np.array(self.ee_position, dtype=float), {k: v.copy() for k, v in self.objects.items()})
 
     def to_dict(self) -> dict:
-        return {
-            "joints": [float(x) for x in self.joints],
-            "gripper": float(self.gripper),
-            "ee_position": [float(x) for x in self.ee_position],
-            "objects": {
-                k: {"position": [float(x) for x in v.position], "quat": [float(x) for x in v.quat]}
-                for k, v in self.objects.items()
-            },
-        }
+        """Plain JSON: joints, gripper, ee_position and per-object position and quat as lists of floats."""
+        return {"joints": [float(x) for x in self.joints], "gripper": float(self.gripper),
+                "ee_position": [float(x) for x in self.ee_position],
+                "objects": {k: {"position": [float(x) for x in v.position], "quat": [float(x) for x in v.quat]}
+                            for k, v in self.objects.items()}}
 
     @classmethod
     def from_dict(cls, data: Mapping) -> SimState:
-        return cls(
-            np.asarray(data["joints"], dtype=float),
-            float(data["gripper"]),
-            np.asarray(data["ee_position"], dtype=float),
-            {
-                k: ObjectPose(np.asarray(v["position"], dtype=float), np.asarray(v["quat"], dtype=float))
-                for k, v in data["objects"].items()
-            },
-        )
+        return cls(np.asarray(data["joints"], dtype=float), float(data["gripper"]),
+                   np.asarray(data["ee_position"], dtype=float),
+                   {k: ObjectPose(np.asarray(v["position"], dtype=float), np.asarray(v["quat"], dtype=float))
+                    for k, v in data["objects"].items()})

@@ -1,7 +1,6 @@
 """Nested torch state <-> numpy, so checkpoints hold arrays and JSON, never pickles.
 
-Shared by every torch-based plugin (agents, learned reward terms). torch is
-imported only inside :func:`to_torch`, so the core itself does not need it.
+Shared by the torch-based plugins; torch is imported only inside :func:`to_torch`.
 """
 
 from __future__ import annotations

@@ -1,16 +1,13 @@
 """Entry point of ``poel``: parse, dispatch, and turn user errors into one line + exit 2.
 
-Commands may be one word (``plugins``) or two (``goals render``); two-word
-commands share a group parser, so plugins can add ``bench NAME`` or
-``goals verify`` next to the core's own. The core's names are reserved
-first, and a plugin command whose set-up raises is dropped with its plugin
-(listed as failed by ``poel plugins``), so no plugin can break another
-command.
+Commands are one word (``plugins``) or two (``goals render``: a group that
+several plugins may add to). The core's names are reserved first, and a
+plugin command whose set-up raises is dropped with its plugin (``poel
+plugins`` lists it as failed), so no plugin can break another command.
 
 Exit codes: 0 done; 2 a problem the user can fix (one line on stderr); 130
-interrupted; 141 the work finished but stdout was closed before its output
-was written (``poel run ... | head -1``: the run's checkpoint and completion
-record are written all the same).
+interrupted; 141 stdout was closed before the output was written (``poel run
+... | head -1``: the run's checkpoint and completion record are written all the same).
 """
 
 from __future__ import annotations
@@ -64,11 +61,10 @@ USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROF
 
 
 def usable_commands(registry: Registry) -> list[Command]:
-    """The core's commands plus every plugin command that can be set up.
+    """The core's commands plus every plugin command whose ``configure`` works on a scratch parser.
 
-    Each plugin's ``configure`` is tried on a scratch parser first: one that
-    raises (``SystemExit`` included, e.g. an argparse conflict) unloads its
-    plugin instead of failing every command.
+    One that raises (``SystemExit`` included, e.g. an argparse conflict)
+    unloads its plugin instead of failing every command.
     """
     core = builtin.commands()
     registry.reserve_commands(c.name for c in core)
