@@ -1,12 +1,10 @@
 """What a task offers (a structural protocol), and how the kernel finds one: by name, through the registry.
 
 A task is the world a run learns in: the scene every simulator builds, the
-evaluation goals and their categories, and the Gymnasium environment over a
-simulator. The kernel holds no scene: it asks the registry for the task by
-name (``DEFAULT_TASK`` unless ``--task`` says otherwise) and passes
-``task.scene`` explicitly to what needs it. The paper's tabletop is the
-``poel-task-tabletop`` package; a second task is one more package with a
-``poel_tasks`` hook.
+evaluation goals and their categories, the purpose labels and the Gymnasium
+environment. The kernel holds no scene: it asks the registry for the task by
+name (``DEFAULT_TASK`` unless ``--task`` says otherwise; a run records its
+task in ``run.json``) and passes ``task.scene`` to what needs it.
 
 A goal (an item of ``task.goals(scene)``) has ``name``, ``category`` (one of
 ``task.categories``), ``object``, ``description``,
@@ -21,20 +19,27 @@ from typing import Any, Protocol, runtime_checkable
 
 from .registry import Registry, get_registry
 
-#: The task of every command that names none: the paper's tabletop.
+#: The task of every command that names none, and of every run recorded before runs named theirs.
 DEFAULT_TASK = "tabletop"
 
 
 @runtime_checkable
 class Task(Protocol):
-    """A scene, its goals and its environment."""
+    """A scene, its goals, its purpose labels and its environment."""
 
     name: str
     scene: Any  # what a simulator's factory receives as ``scene=``; ``scene.objects`` are the detectable objects
     categories: tuple[str, ...]  # every goal category, in report order (a goal's ``category``)
+    #: the purpose labels over batches: ``proximity(ee (..., 3), objects (..., K, 3))`` and
+    #: ``lifting(objects (..., K, 3), initial_heights (..., K))``, each -> (..., K) bool
+    labels: Any
 
     def goals(self, scene: Any = None) -> Sequence[Any]:
         """The evaluation goals on ``scene`` (None: ``self.scene``), in a fixed order."""
+        ...
+
+    def goal_images(self, sim: Any, goals: Sequence[Any], size: int | None = None) -> dict[str, Any]:
+        """Goal name -> (size, size, 3) uint8 image of ``sim`` set to the goal's target state."""
         ...
 
     def make_env(self, sim: Any, **kwargs: Any) -> Any:

@@ -177,7 +177,7 @@ def test_run_without_options_writes_the_run_json_it_always_did(tmp_path):
     logdir = tmp_path / "run"
     launch(LaunchSpec(sim="pybullet", agent="random", preset="smoke", steps=40, logdir=str(logdir),
                       overrides=QUICK, progress=False), log=lambda s: None)
-    assert set(json.loads((logdir / "run.json").read_text())) == {"sim", "agent", "seed", "config"}
+    assert set(json.loads((logdir / "run.json").read_text())) == {"sim", "agent", "task", "seed", "config"}
 
 
 # ---------------------------------------------------------------- reward options (agent config)

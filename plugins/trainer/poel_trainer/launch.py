@@ -9,6 +9,8 @@ the run directory records what was detected, selected and why. A
 the rewards' objects and the episode starts from the resumed step on;
 ``purpose.json`` keeps every purpose with that step
 (:mod:`poel_trainer.purpose_run`). Every other config change is still refused.
+The task is named by ``--task`` (default ``tabletop``); a resume without one
+continues on the task its run.json records.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any
 
 from poel_core.errors import ConfigError
 from poel_core.options import BackendOptions, resolve_all, set_only, split
-from poel_core.task import get_task
+from poel_core.task import DEFAULT_TASK, Task, get_task
 
 from .methods import FocusMetrics, InitialPositions, get_method, resolve
 from .purpose_run import PurposeFile, PurposeLabels
@@ -47,6 +49,7 @@ class LaunchSpec:
     overrides: list[str] = field(default_factory=list)  # config keys and backend options (sim.*, detector.*, ...)
     device: str = "cpu"
     progress: bool = True
+    task: str | None = None  # None: the resumed run's recorded task, else DEFAULT_TASK
 
     def default_logdir(self) -> str:
         tag = self.method or "custom"
@@ -56,26 +59,34 @@ class LaunchSpec:
         """The backend of each option section (``--set sim.*`` goes to ``self.sim``, and so on)."""
         return {"sim": self.sim, "detector": self.detector, "interpreter": self.interpreter, "speech": self.speech}
 
+    def recorded(self) -> dict[str, Any]:
+        """The run.json of the run a ``--resume`` continues ({} for a new run, or one the run loop reports)."""
+        run_file = Path(self.logdir or self.default_logdir()) / "run.json"
+        if not self.resume or not run_file.exists():
+            return {}
+        try:
+            recorded = json.loads(run_file.read_text())
+        except (OSError, ValueError):
+            return {}  # the run loop reports a broken run.json
+        return recorded if isinstance(recorded, dict) else {}
+
+    def task_name(self) -> str:
+        """``--task``, else the resumed run's recorded task; a run.json without one (older runs) means tabletop."""
+        return self.task or self.recorded().get("task") or DEFAULT_TASK
+
     def backend_options(self) -> BackendOptions:
         """The ``--set`` backend options, checked against the records; a resume starts from the saved ones."""
         sets, _ = split(self.overrides)
-        saved = None
-        run_file = Path(self.logdir or self.default_logdir()) / "run.json"
-        if self.resume and run_file.exists():
-            try:
-                saved = json.loads(run_file.read_text()).get("options")
-            except (OSError, ValueError):
-                saved = None  # the run loop reports a broken run.json
-        return resolve_all(sets, self.backends(), saved=saved)
+        return resolve_all(sets, self.backends(), saved=self.recorded().get("options"))
 
 
-def _pipeline(spec: LaunchSpec, needs_purpose: bool, log: Any, options: BackendOptions) -> dict[str, Any]:
-    """Detections (and, for purpose methods, the interpretation) on the scene's first frame."""
+def _pipeline(spec: LaunchSpec, task: Task, needs_purpose: bool, log: Any, options: BackendOptions) -> dict[str, Any]:
+    """Detections (and, for purpose methods, the interpretation) on the first frame of the task's scene."""
     from poel_core.registry import get_registry
 
     from .pipeline import run_pipeline, transcribe
 
-    scene = get_task().scene
+    scene = task.scene
     text, source = spec.purpose, "text"
     if spec.purpose_audio:
         if spec.purpose:
@@ -112,15 +123,17 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
     from .run import RunOptions, run
 
     options = spec.backend_options()  # every --set checked before any work
+    task_name = spec.task_name()
+    task = get_task(task_name)  # an unknown --task is a one-line error naming the installed tasks
     cfg = resolve(spec.agent, spec.preset, spec.method, split(spec.overrides)[1], spec.purpose)
-    cubes = tuple(c.name for c in get_task().scene.cubes)
+    cubes = tuple(c.name for c in task.scene.cubes)
     relevant: list[str] = []
     detected: list[str] = []
     callbacks: list[Any] = [InitialPositions(cubes), FocusMetrics(cubes)]
     init = cfg["env"]["init"]
     needs_purpose = spec.method is not None and get_method(spec.method).purpose
     if needs_purpose or init != "home" or spec.purpose or spec.purpose_audio:
-        record = _pipeline(spec, needs_purpose or init == "near_relevant", log, options)
+        record = _pipeline(spec, task, needs_purpose or init == "near_relevant", log, options)
         detected = [d["label"] for d in record["detections"]]
         if record["interpretation"] is not None:
             relevant = list(record["interpretation"]["relevant"])
@@ -137,5 +150,6 @@ def launch(spec: LaunchSpec, log: Any = print) -> dict[str, Any]:
     opts = RunOptions(sim=spec.sim, agent=spec.agent, preset=spec.preset, steps=steps, seed=spec.seed,
                       logdir=spec.logdir or spec.default_logdir(), resume=spec.resume, device=spec.device,
                       progress=spec.progress, config=cfg, callbacks=callbacks, options=set_only(options),
-                      relevant=[n for n in relevant if n in cubes], detected=[n for n in detected if n in cubes])
+                      relevant=[n for n in relevant if n in cubes], detected=[n for n in detected if n in cubes],
+                      task=task_name)
     return run(opts)

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 from poel_core.cli import output
 from poel_core.errors import ConfigError
 from poel_core.registry import Command
+from poel_core.task import DEFAULT_TASK, get_task
 
 if TYPE_CHECKING:
     from ..experiment.grid import GridRun
@@ -43,6 +44,8 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--grid", default="paper", help="grid name (default: paper)")
     p.add_argument("--root", default=None, help="directory for the runs (default: runs/<grid>-<config>)")
     p.add_argument("--sim", default="pybullet")
+    p.add_argument("--task", default=None, help=f"task backend of every run (default: {DEFAULT_TASK}, or the task a "
+                   "resumed run recorded)")
     p.add_argument("--agent", default="lexa")
     p.add_argument("--config", default="cpu", help="agent preset (default: cpu)")
     p.add_argument("--steps", type=int, default=None, help="env steps per run (default: the preset's)")
@@ -87,6 +90,9 @@ def _experiment(args: argparse.Namespace) -> int:
                             lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
                             interpreter=args.interpreter, agent=args.agent, device=args.device,
                             ablations=args.ablations)
+    get_task(args.task or DEFAULT_TASK)  # an unknown --task fails here, naming the installed tasks
+    for r in runs:
+        r.spec.task = args.task
     if runs:
         runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
     if args.dry_run:

@@ -20,6 +20,8 @@ def commands() -> list[Command]:
 
 def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("--task", default=None, help="task backend ('poel plugins' lists them; default: tabletop, or "
+                   "with --resume the task the run recorded)")
     p.add_argument("--agent", default="lexa", help="agent backend (default: lexa)")
     p.add_argument("--config", default="smoke", help="preset of the agent: smoke, cpu, paper (default: smoke)")
     p.add_argument("--steps", type=int, default=None, help="total env steps (default: the preset's run.steps)")
@@ -49,7 +51,7 @@ def _run(args: argparse.Namespace) -> int:
                       purpose=args.purpose, purpose_audio=args.purpose_audio, speech=args.speech,
                       detector=args.detector, interpreter=args.interpreter, steps=args.steps, seed=args.seed,
                       logdir=args.logdir or "", resume=args.resume, overrides=list(args.set), device=args.device,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, task=args.task)
     logdir = spec.logdir or spec.default_logdir()
     spec.logdir = logdir
     result = launch(spec)
@@ -74,6 +76,7 @@ def _eval_args(p: argparse.ArgumentParser) -> None:
                    "written by 'poel export-agent'")
     p.add_argument("--set", action="append", default=[], metavar="sim.KEY=VALUE",
                    help="change a simulator option of the run (run.json's are used otherwise; repeatable)")
+    p.add_argument("--task", default=None, help="evaluate on this task's goals (default: the task the run recorded)")
     p.add_argument("--episodes", type=int, default=1, help="episodes per goal (default: 1)")
     p.add_argument("--start", default=None, metavar="OBJECT",
                    help="start every episode near this cube (e.g. blue_cube) instead of home, to measure what "
@@ -103,7 +106,7 @@ def _eval(args: argparse.Namespace) -> int:
         video.prepare_dir(args.video)
         recorder = video.MediaRecorder(size=args.video_size)
     result = evaluate_run(args.run_dir, episodes=args.episodes, device=args.device, start=args.start,
-                          recorder=recorder, sets=args.set)
+                          recorder=recorder, sets=args.set, task=args.task)
     if recorder is not None:
         manifest = video.save(args.video, recorder.episodes, args.video_format,
                               {k: result[k] for k in ("run", "checkpoint", "step", "sim", "agent", "start")})
@@ -111,8 +114,8 @@ def _eval(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{result['run']}: {result['agent']} on {result['sim']}, {result['checkpoint']} (env step {result['step']}), "
-          f"{result['episodes']} episode(s) per goal from {result['start']}")
+    print(f"{result['run']}: {result['agent']} on {result['sim']} ({result['task']}), {result['checkpoint']} "
+          f"(env step {result['step']}), {result['episodes']} episode(s) per goal from {result['start']}")
     print(output.table(["goal", "success"], [[k, f"{v:.2f}"] for k, v in result["goals"].items()]))
     print()
     _print_eval(result)

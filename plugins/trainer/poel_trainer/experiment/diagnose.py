@@ -14,7 +14,7 @@ object and per kind of episode (random prefill, explorer, achiever):
   (the proximity label on the reset row: the start bias);
 * the fraction of steps taken (reset rows excluded) on which the proximity
   and lifting labels fire, computed with the same functions the reward
-  heads are trained with (:mod:`poel_task_tabletop.labels`);
+  heads are trained with (the run's task's ``labels``, e.g. :mod:`poel_task_tabletop.labels`);
 * the same for "any relevant object" (what POEL's reward terms reward);
 
 plus the whole-run focus metrics of the explorer (from ``metrics.jsonl``,
@@ -29,7 +29,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from poel_task_tabletop import labels
 
 from poel_core.errors import PoelError
 
@@ -81,7 +80,7 @@ def _head_stats(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
 
 def diagnose(run_dir: str | Path) -> dict[str, Any]:
     """The measurements above for one run directory (which must still hold its replay)."""
-    from poel_core.task import get_task
+    from poel_core.task import DEFAULT_TASK, get_task
 
     from ..run.metrics import read
     from ..run.rundir import RunDir
@@ -92,7 +91,9 @@ def diagnose(run_dir: str | Path) -> dict[str, Any]:
     chunks = _chunks(run)
     cfg = meta["config"]
     episode_length, prefill = int(cfg["env"]["episode_length"]), int(cfg["run"]["prefill"])
-    names = [c.name for c in get_task().scene.cubes]
+    task = get_task(meta.get("task", DEFAULT_TASK))  # a run recorded without one is the tabletop's
+    labels = task.labels
+    names = [c.name for c in task.scene.cubes]
     summary = load_run(run)
     relevant = [n for n in summary["relevant"] if n in names]
     rel = [names.index(n) for n in relevant]

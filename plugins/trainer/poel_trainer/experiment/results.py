@@ -31,24 +31,25 @@ def run_label(meta: dict[str, Any]) -> str:
     return f"{name} [{', '.join(relevant)}]" if relevant else name
 
 
-def eval_groups(data: dict[str, Any]) -> dict[str, float]:
+def eval_groups(data: dict[str, Any], task: str | None = None) -> dict[str, float]:
     """Success per goal group of one evaluation file, as means of its per-goal means.
 
     An evaluation with several episodes per goal stores each goal's mean;
     the groups are recomputed from those (not from single episodes), so a run
     evaluated with ``run.eval_episodes=3`` weighs every goal equally. Files
     without per-goal results (or naming goals this scene lacks) keep their
-    stored ``categories``.
+    stored ``categories``. ``task``: the run's (None: the default task).
     """
-    from poel_core.task import get_task
+    from poel_core.task import DEFAULT_TASK, get_task
 
     from ..run.evaluate import summarise
 
     goals = data.get("goals") or {}
-    suite = get_task().goals()
+    spec = get_task(task or DEFAULT_TASK)
+    suite = spec.goals()
     if not goals or not set(goals) <= {g.name for g in suite}:
         return dict(data["categories"])
-    return summarise({k: float(v) for k, v in goals.items()}, suite)
+    return summarise({k: float(v) for k, v in goals.items()}, suite, spec)
 
 
 def focus_segments(rows: Sequence[dict[str, Any]]) -> list[int]:
@@ -150,7 +151,7 @@ def load_run(path: str | Path) -> dict[str, Any]:
     episodes = []
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
-        curve.append((int(data["step"]), eval_groups(data)))
+        curve.append((int(data["step"]), eval_groups(data, meta.get("task"))))  # no task recorded: tabletop
         episodes.append(int(data.get("episodes", 1)))
     method = meta["config"].get("method", {})
     return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from poel_core.errors import ConfigError, PoelError
+from poel_core.task import DEFAULT_TASK, get_task
 
 from . import video
 
@@ -102,21 +103,18 @@ def _png_url(rgb: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def rendered_goal_images(sim_name: str, names: Sequence[str]) -> dict[str, str]:
-    """Goal name -> PNG data URL rendered by the simulator ``sim_name`` ({} when it cannot be created)."""
-    from poel_task_tabletop.commands import render_goal_images
-
+def rendered_goal_images(sim_name: str, names: Sequence[str], task_name: str = DEFAULT_TASK) -> dict[str, str]:
+    """Goal name -> PNG data URL rendered by the simulator ``sim_name`` on the task's scene ({} when it cannot)."""
     from poel_core.registry import get_registry
-    from poel_core.task import get_task
 
     try:
-        task = get_task()
+        task = get_task(task_name)
         sim = get_registry().create("simulator", sim_name, scene=task.scene)
     except PoelError:
         return {}
     try:
         goals = tuple(g for g in task.goals(sim.scene) if g.name in set(names))
-        return {k: _png_url(v) for k, v in render_goal_images(sim, goals, GOAL_IMAGE_SIZE).items()}
+        return {k: _png_url(v) for k, v in task.goal_images(sim, goals, GOAL_IMAGE_SIZE).items()}
     finally:
         sim.close()
 
@@ -156,14 +154,12 @@ def _success_td(value: float | None) -> str:
 
 
 def _goals_table(labels: Sequence[str], per_goal: dict[str, dict[str, float]], goal_urls: dict[str, str],
-                 finals: dict[str, dict[str, str]]) -> str:
-    from poel_core.task import get_task
-
+                 finals: dict[str, dict[str, str]], task_name: str = DEFAULT_TASK) -> str:
     head = "<th>goal</th><th>category</th><th>goal image</th>"
     head += "".join(f"<th>{html.escape(label)}<br>success</th><th>{html.escape(label)}<br>final frame</th>"
                     for label in labels)
     body = []
-    for goal in get_task().goals():
+    for goal in get_task(task_name).goals():
         row = [f"<td>{html.escape(goal.name)}</td>", f"<td>{html.escape(goal.category)}</td>"]
         url = goal_urls.get(goal.name)
         row.append(f'<td><img class="px goal" alt="goal {goal.name}" src="{url}"></td>' if url else "<td>-</td>")
@@ -202,8 +198,6 @@ def _videos_section(media: Sequence[tuple[str, dict[str, Any]]]) -> str:
 
 def build(path: str | Path, videos: str | Path | None = None) -> str:
     """The report page of ``path`` (a run or a directory of runs) as one HTML string."""
-    from poel_core.task import get_task
-
     from ..experiment.results import collect, results_table
 
     runs = find_runs(path)
@@ -240,9 +234,10 @@ def build(path: str | Path, videos: str | Path | None = None) -> str:
                 if ep["episode"] == 0:
                     finals.setdefault(label, {}).setdefault(ep["goal"], _data_url(d / ep["final_frame"], "image/png"))
         per_goal[label] = {k: float(np.mean(v)) for k, v in values.items()}
-    missing = [g.name for g in get_task().goals() if g.name not in goal_urls]
+    task = meta_rows[0][2].get("task", DEFAULT_TASK)  # the goals of the (first) run's task; none recorded: tabletop
+    missing = [g.name for g in get_task(task).goals() if g.name not in goal_urls]
     if missing:
-        goal_urls |= rendered_goal_images(meta_rows[0][2].get("sim", "pybullet"), missing)
+        goal_urls |= rendered_goal_images(meta_rows[0][2].get("sim", "pybullet"), missing, task)
     title = f"POEL report: {Path(path).resolve().name}"
     runs_html = "".join(
         f"<tr><td>{html.escape(label)}</td><td>{meta.get('seed')}</td><td>{html.escape(str(meta.get('sim')))}</td>"
@@ -267,7 +262,7 @@ effector within 15 cm of each cube.</figcaption></figure>
 <h2>Success per goal</h2>
 <p class="note">Final success of the last evaluation during training (mean over seeds); the final frame is that of
 the first recorded episode of the goal.</p>
-{_goals_table(labels, per_goal, goal_urls, finals)}
+{_goals_table(labels, per_goal, goal_urls, finals, task)}
 <h2>Videos</h2>
 <section id="videos">{_videos_section(media_list)}</section>
 </body></html>

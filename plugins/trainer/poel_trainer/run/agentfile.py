@@ -10,6 +10,7 @@ the agent again needs::
     format    "poel-agent/1"
     agent     agent backend name ("lexa")
     sim       simulator it was trained on
+    task      task it was trained on (absent in older files: ``tabletop``)
     seed      the run's seed
     step      env step of the checkpoint it came from
     config    the run's full configuration (JSON)
@@ -36,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from poel_core.errors import PoelError
+from poel_core.task import DEFAULT_TASK
 
 from . import checkpoint
 from .rundir import RunDir
@@ -62,6 +64,7 @@ class AgentFile:
     networks: dict[str, Any]
     source: str
     evaluation: dict[str, Any] | None
+    task: str = DEFAULT_TASK
 
 
 def is_agent_file(path: str | os.PathLike) -> bool:
@@ -107,7 +110,8 @@ def export(run_dir: str | os.PathLike, out: str | os.PathLike, device: str = "cp
     ckpt, step, state = checkpoint.require_latest(rd.path)
     cfg = meta["config"]
     options = dict(meta.get("options") or {})
-    env = make_env(meta["sim"], cfg, options.get("sim"))
+    task = str(meta.get("task") or DEFAULT_TASK)
+    env = make_env(meta["sim"], cfg, options.get("sim"), task)
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
     finally:
@@ -120,7 +124,8 @@ def export(run_dir: str | os.PathLike, out: str | os.PathLike, device: str = "cp
     arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
     evaluation = rd.evals / f"step_{step:010d}.json"
     header = {
-        "format": FORMAT, "agent": str(meta["agent"]), "sim": str(meta["sim"]), "seed": str(int(meta["seed"])),
+        "format": FORMAT, "agent": str(meta["agent"]), "sim": str(meta["sim"]), "task": task,
+        "seed": str(int(meta["seed"])),
         "step": str(step), "config": json.dumps(cfg, sort_keys=True),
         "options": json.dumps(options, sort_keys=True), "tree": json.dumps(tree),
         "sha256": _digest(arrays), "source": f"{rd.path}/{ckpt.name}",
@@ -162,7 +167,8 @@ def read(path: str | os.PathLike) -> AgentFile:
         return AgentFile(path=path, agent=header["agent"], sim=header["sim"], seed=int(header["seed"]),
                          step=int(header["step"]), config=json.loads(header["config"]),
                          options=json.loads(header.get("options") or "{}"), networks=networks,
-                         source=header.get("source", ""), evaluation=evaluation)
+                         source=header.get("source", ""), evaluation=evaluation,
+                         task=header.get("task") or DEFAULT_TASK)
     except (KeyError, ValueError, TypeError) as exc:
         raise AgentFileError(f"{path}: the header is incomplete or malformed ({exc})",
                              "export it again with 'poel export-agent'") from None

@@ -102,8 +102,8 @@ def group_of(goal: Goal) -> str:
     return f"{goal.category}/{goal.object.split('_')[0]}"
 
 
-def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal]) -> dict[str, float]:
-    """Mean success per category and per category x colour."""
+def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal], task: Any = None) -> dict[str, float]:
+    """Mean success per category and per category x colour, in ``task.categories`` order (None: the default task)."""
     out: dict[str, float] = {}
     by_name = {g.name: g for g in goals}
     groups: dict[str, list[float]] = {}
@@ -112,7 +112,8 @@ def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal]) -> dict[str,
         groups.setdefault(g.category, []).append(value)
         if g.object is not None:
             groups.setdefault(group_of(g), []).append(value)
-    order = [k for c in get_task().categories for k in [c] + sorted(g for g in groups if g.startswith(c + "/"))]
+    categories = (task or get_task()).categories
+    order = [k for c in categories for k in [c] + sorted(g for g in groups if g.startswith(c + "/"))]
     for key in order:
         if key in groups:
             out[key] = float(np.mean(groups[key]))
@@ -120,13 +121,13 @@ def summarise(per_goal: Mapping[str, float], goals: Sequence[Goal]) -> dict[str,
     return out
 
 
-def select_goals(scene: Any, names: Iterable[str] = ()) -> list[Goal]:
-    """The goals of the suite named in ``names`` (all when empty); a name that is no goal is an error."""
+def select_goals(scene: Any, names: Iterable[str] = (), task: Any = None) -> list[Goal]:
+    """The goals of ``task`` (None: the default task) named in ``names`` (all when empty); others are an error."""
     if isinstance(names, str):
         raise ConfigError(f"run.eval_goals is the string {names!r}, not a list of goal names",
                           'write a JSON list, e.g. run.eval_goals=["posture_home","reach_blue"]')
     wanted = set(names)
-    suite = get_task().goals(scene)
+    suite = (task or get_task()).goals(scene)
     unknown = sorted(wanted - {g.name for g in suite})
     if unknown:
         raise ConfigError(f"unknown goals in run.eval_goals: {', '.join(unknown)}",
@@ -135,13 +136,14 @@ def select_goals(scene: Any, names: Iterable[str] = ()) -> list[Goal]:
 
 
 def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (), seed: int = 0,
-             action_repeat: int = 1, start: str | None = None, recorder: Recorder | None = None) -> dict[str, Any]:
-    """Success per goal (mean over ``episodes``) and per category; ``names`` limits the goals.
+             action_repeat: int = 1, start: str | None = None, recorder: Recorder | None = None,
+             task: Any = None) -> dict[str, Any]:
+    """Success per goal (mean over ``episodes``) and per category on ``task``'s goals; ``names`` limits the goals.
 
     ``start``: see :func:`run_goal_episode` (None: from home, as the goal suite assumes).
     ``recorder``: receives the goal image and frames of every episode (see :class:`Recorder`).
     """
-    goals = select_goals(env.scene, names)
+    goals = select_goals(env.scene, names, task)
     per_goal: dict[str, float] = {}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
@@ -157,4 +159,4 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
                 recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
     return {"episodes": episodes, "start": start or "home", "goals": per_goal,
-            "categories": summarise(per_goal, goals)}
+            "categories": summarise(per_goal, goals, task)}

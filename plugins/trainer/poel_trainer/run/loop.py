@@ -25,6 +25,7 @@ from poel_core.agent import EnvSpec, EpisodePlan
 from poel_core.errors import ConfigError, PoelError
 from poel_core.registry import RunHooks
 from poel_core.reward import RewardContext
+from poel_core.task import DEFAULT_TASK, get_task
 
 from ..purpose_run import PURPOSE_KEYS
 from . import agentfile, checkpoint, metrics
@@ -68,27 +69,29 @@ class RunOptions:
     config: Mapping[str, Any] | None = None  # a resolved config instead of preset + overrides
     #: backend options by section (``{"sim": {...}}``, see :mod:`poel_core.options`), saved in run.json
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    #: the task (a ``poel_tasks`` record's name), saved in run.json; a run.json without one means ``tabletop``
+    task: str = DEFAULT_TASK
 
 
 def _preset_defaults(opts: RunOptions) -> dict[str, Any]:
-    """The run's preset without overrides, flat, ``config.``-prefixed: what a key absent from an old run.json meant."""
+    """What a key absent from an old run.json meant: the preset without overrides (flat, ``config.``-prefixed),
+    and the task every run had before runs recorded theirs."""
     from poel_core.config import flatten
 
     from .config import resolve_config
 
     try:
-        return flatten(resolve_config(opts.agent, opts.preset, []), "config.")
+        return flatten(resolve_config(opts.agent, opts.preset, []), "config.") | {"task": DEFAULT_TASK}
     except ConfigError:  # a run given a resolved config of its own: no preset to take defaults from
-        return {}
+        return {"task": DEFAULT_TASK}
 
 
-def make_env(sim: str, cfg: Mapping[str, Any], sim_options: Mapping[str, Any] | None = None) -> Any:
-    """The task's environment over simulator ``sim`` (the task comes from the registry, its scene with it)."""
-    from poel_core.task import get_task
-
+def make_env(sim: str, cfg: Mapping[str, Any], sim_options: Mapping[str, Any] | None = None,
+             task: str = DEFAULT_TASK) -> Any:
+    """The environment of task ``task`` over simulator ``sim`` (the task comes from the registry, its scene with it)."""
     env_cfg = cfg["env"]
-    return get_task().make_env(sim, obs_mode=env_cfg["obs_mode"], episode_length=env_cfg["episode_length"],
-                               sim_options=dict(sim_options or {}))
+    return get_task(task).make_env(sim, obs_mode=env_cfg["obs_mode"], episode_length=env_cfg["episode_length"],
+                                   sim_options=dict(sim_options or {}))
 
 
 def make_agent(name: str, spec: EnvSpec, cfg: Mapping[str, Any], device: str, seed: int) -> Any:
@@ -201,7 +204,8 @@ def run(opts: RunOptions) -> dict[str, Any]:
 
 def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, Any]:
     hooks = RunHooks(opts.callbacks)  # installed plugins' run hooks + this run's callbacks; a bad one fails now
-    meta = {"sim": opts.sim, "agent": opts.agent, "seed": int(opts.seed), "config": cfg}
+    task = get_task(opts.task)  # an unknown task is a one-line error naming the installed ones, before any work
+    meta = {"sim": opts.sim, "agent": opts.agent, "task": opts.task, "seed": int(opts.seed), "config": cfg}
     if any(opts.options.values()):  # a run without backend options keeps the run.json it always had
         meta["options"] = {k: dict(v) for k, v in opts.options.items() if v}
     # a missing or different run to resume fails before any work
@@ -209,9 +213,9 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
     resumed = rd.prepare(meta, True, may_change=PURPOSE_KEYS, defaults=_preset_defaults(opts)) if opts.resume \
         else False
     # env and agent first: a config the agent refuses fails before a new run directory is written
-    env = make_env(opts.sim, cfg, opts.options.get("sim"))
+    env = make_env(opts.sim, cfg, opts.options.get("sim"), opts.task)
     try:
-        select_goals(env.scene, cfg["run"]["eval_goals"])  # a bad goal list fails now, not after training
+        select_goals(env.scene, cfg["run"]["eval_goals"], task)  # a bad goal list fails now, not after training
         spec = EnvSpec.from_env(env)
         agent = make_agent(opts.agent, spec, cfg, opts.device, opts.seed)
         if not opts.resume:
@@ -264,7 +268,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         # goal image and final frame of every goal, every frame of a few episodes: TensorBoard and RUN/media/
         recorder = video.MediaRecorder(chooser=video.first_of_each_category())
         result = evaluate(env, agent, run_cfg["eval_episodes"], run_cfg["eval_goals"], seed=10_000 + step,
-                          action_repeat=repeat, recorder=recorder)
+                          action_repeat=repeat, recorder=recorder, task=task)
         rd.write_json(f"eval/step_{step:010d}.json", {"step": step, **result})
         log.log(step, {f"eval/{k}": v for k, v in result["categories"].items()})
         video.save_training(rd.path, step, recorder.episodes, log)
@@ -361,7 +365,7 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
                 last_ckpt = do_checkpoint(step)
                 if not final:  # resuming starts a fresh simulator (PyBullet keeps traces of past contacts
                     env.close()  # through a reset): so does the run itself, and resumes stay bit-exact
-                    env = make_env(opts.sim, cfg, opts.options.get("sim"))
+                    env = make_env(opts.sim, cfg, opts.options.get("sim"), opts.task)
             postfix = {"upd/s": f"{upd_n / upd_t:.2f}" if upd_t else "-"}
             postfix |= _main_losses({k: v[-1] for k, v in pending.items()}, progress_keys)
             if last_eval is not None:
@@ -386,17 +390,20 @@ def _latest_eval(rd: RunDir) -> dict[str, Any] | None:
 
 def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
                  progress: Callable[[str], None] | None = None, start: str | None = None,
-                 recorder: Any = None, sets: Sequence[str] = ()) -> dict[str, Any]:
+                 recorder: Any = None, sets: Sequence[str] = (), task: str | None = None) -> dict[str, Any]:
     """Evaluate a run directory's latest checkpoint, or an agent file, on the goal suite (from home or ``start``).
 
     ``recorder``: a :class:`poel_trainer.run.evaluate.Recorder` that receives frames (for ``poel eval --video``).
     ``sets``: ``sim.KEY=VALUE`` items that change the run's saved simulator options for this evaluation.
+    ``task``: the task to evaluate on; None: the one the run recorded (``tabletop`` when it recorded none).
     """
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes} evaluates nothing", "give at least 1 episode per goal")
     meta, name, step, load = _trained(logdir)
     cfg = meta["config"]
-    env = make_env(meta["sim"], cfg, _eval_sim_options(meta, sets))
+    task = task or meta.get("task") or DEFAULT_TASK
+    get_task(task)  # an unknown --task fails before the simulator is built
+    env = make_env(meta["sim"], cfg, _eval_sim_options(meta, sets), task)
     try:
         agent = make_agent(meta["agent"], EnvSpec.from_env(env), cfg, device, int(meta["seed"]))
         load(agent)
@@ -404,11 +411,12 @@ def evaluate_run(logdir: str | Path, episodes: int = 1, device: str = "cpu",
         if start is not None and start not in cubes:
             raise ConfigError(f"--start {start!r} is not a cube of the scene", f"choose one of: {', '.join(cubes)}")
         result = evaluate(env, agent, episodes, cfg["run"]["eval_goals"], seed=20_000,
-                          action_repeat=int(cfg["env"]["action_repeat"]), start=start, recorder=recorder)
+                          action_repeat=int(cfg["env"]["action_repeat"]), start=start, recorder=recorder,
+                          task=get_task(task))
     finally:
         env.close()
     return {"run": str(Path(logdir)), "checkpoint": name, "step": step, "sim": meta["sim"], "agent": meta["agent"],
-            **result}
+            "task": task, **result}
 
 
 def _eval_sim_options(meta: Mapping[str, Any], sets: Sequence[str]) -> dict[str, Any]:
@@ -427,7 +435,7 @@ def _trained(source: str | Path) -> tuple[dict[str, Any], str, int, Callable[[An
     if agentfile.is_agent_file(source):
         shipped = agentfile.read(source)
         meta = {"sim": shipped.sim, "agent": shipped.agent, "seed": shipped.seed, "config": shipped.config,
-                "options": shipped.options}
+                "options": shipped.options, "task": shipped.task}
         return meta, shipped.path.name, shipped.step, lambda agent: agent.load_network_state(shipped.networks)
     rd = RunDir(source)
     meta = rd.read()
