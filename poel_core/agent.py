@@ -18,9 +18,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-#: Episode modes. ``explore``: the explorer collects data; ``achieve``: the
-#: achiever pursues a goal taken from replay; ``eval``: the achiever pursues an
-#: evaluation goal and takes its mode action.
+#: Episode modes: the explorer collects data; the achiever pursues a replay goal, or an evaluation goal.
 MODES = ("explore", "achieve", "eval")
 
 
@@ -77,10 +75,9 @@ class EpisodePlan:
 class Agent(Protocol):
     """A learning agent driven by :func:`poel_trainer.run.loop.run`.
 
-    ``state`` passed to :meth:`act` is the agent's own recurrent state (None at
-    the start of an episode); observations are single steps (no batch axis).
-    :meth:`state_dict` returns a nested structure of numpy arrays and
-    JSON-able values, so a checkpoint never pickles code.
+    ``state`` in :meth:`act` is its recurrent state (None at an episode start);
+    observations have no batch axis; :meth:`state_dict` holds numpy arrays and
+    JSON values, so a checkpoint never pickles code.
     """
 
     def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:

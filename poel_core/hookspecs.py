@@ -1,21 +1,12 @@
-"""The hook specifications every POEL plugin implements a subset of.
+"""The hook specifications every POEL plugin implements a subset of (``docs/plugins.md``: an example of each).
 
-A plugin is a module (or object) with functions marked ``@poel_core.hookimpl``
-whose names match the specs below, exposed through an entry point in the
-``poel`` group (``[project.entry-points.poel] my_sim = "my_package.plugin"``).
-``docs/plugins.md`` has a runnable example of every hook.
-
-Collection hooks return an iterable of typed backend records; one plugin may
-offer several backends and several plugins backends of one kind. A record's
-``options`` (:class:`~poel_core.records.Option`) declare what ``--set
-<section>.<name>=V`` may pass to its factory.
-
-Run hooks (:data:`RUN_HOOKS`) are called by the training loop. An installed
-plugin implements them like any hook; a run's own callbacks (a method's
-extra replay fields and metrics, the purpose record) are objects with
-``@hookimpl`` methods of the same names, registered for that run only (a
-callback with none is an error: the loop has no other extension mechanism).
-An implementation takes only the arguments it needs.
+A plugin is a module with functions marked ``@poel_core.hookimpl``, exposed
+through an entry point of the ``poel`` group. Collection hooks return
+iterables of typed backend records. Run hooks (:data:`RUN_HOOKS`) are called
+by the training loop: on installed plugins, and on a run's own callbacks
+(objects with ``@hookimpl`` methods of the same names, registered for that
+run only; the loop has no other extension mechanism). An implementation
+takes only the arguments it needs.
 """
 
 from __future__ import annotations
@@ -42,11 +33,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 @hookspec
 def poel_simulators() -> Iterable[SimulatorBackend]:
-    """Simulators: ``factory(scene=SCENE, **options)`` -> a :class:`poel_core.simulator.Simulator`.
-
-    Heavy imports go inside the factory. The protocol's docstring states the
-    conventions (units, quaternion order, joint chain, segmentation ids).
-    """
+    """Simulators: ``factory(scene=SCENE, **options)`` -> a :class:`poel_core.simulator.Simulator` (its conventions)."""
 
 
 @hookspec
@@ -56,10 +43,7 @@ def poel_detectors() -> Iterable[DetectorBackend]:
 
 @hookspec
 def poel_interpreters() -> Iterable[InterpreterBackend]:
-    """Purpose interpreters: ``interpret(purpose, objects, image=None) -> Interpretation``.
-
-    See :class:`poel_core.interpreter.Interpreter`.
-    """
+    """Purpose interpreters: ``interpret(purpose, objects, image=None) -> Interpretation`` (:mod:`.interpreter`)."""
 
 
 @hookspec
@@ -71,9 +55,8 @@ def poel_rewards() -> Iterable[RewardBackend]:
 def poel_agents() -> Iterable[AgentBackend]:
     """Learning agents: ``factory(spec, config, device, seed)`` -> a :class:`poel_core.agent.Agent`.
 
-    The record declares the agent's config ``presets``, the agent files it
-    ships (``trained``) and, for an agent with an explorer, ``method``: how it
-    builds its config from a :class:`poel_core.agent.MethodChoice`.
+    The record declares ``presets``, shipped agent files (``trained``) and
+    ``method``: how the agent builds its config from a ``MethodChoice``.
     """
 
 
@@ -84,21 +67,15 @@ def poel_speech() -> Iterable[SpeechBackend]:
 
 @hookspec
 def poel_tasks() -> Iterable[TaskBackend]:
-    """Tasks, chosen by name (``--task``): ``factory()`` -> a :class:`poel_core.task.Task`.
-
-    Simulators build ``task.scene``; the paper's tabletop is the
-    ``poel-task-tabletop`` package, a second task is one more package.
-    """
+    """Tasks, chosen by name (``--task``): ``factory()`` -> a :class:`poel_core.task.Task`, whose scene sims build."""
 
 
 @hookspec
 def poel_commands(register: Callable[..., None]) -> None:
-    """Add subcommands: call ``register(name, help, configure, run)``.
+    """Add subcommands: ``register(name, help, configure(parser), run(args) -> int)``.
 
-    ``configure(parser)`` adds arguments to an ``argparse`` parser and
-    ``run(args) -> int`` runs the command; a name of two words (``goals
-    render``) joins a group. A plugin that fails here is reported by ``poel
-    plugins`` and the rest of the CLI keeps working.
+    A name of two words (``goals render``) joins a group; a plugin that fails
+    here is listed by ``poel plugins`` and the rest of the CLI keeps working.
     """
 
 
@@ -111,10 +88,8 @@ def poel_commands(register: Callable[..., None]) -> None:
 def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: bool) -> None:
     """Once per call of the run loop, when the run directory exists and a resumed run's state is restored.
 
-    ``rundir`` is the run directory (``rundir.path``, ``rundir.write_json(name,
-    data)``), ``config`` the run's resolved config, ``step`` the env step the
-    loop continues from (0 for a new run), ``resumed`` whether it continues
-    an earlier run. Example (write a file beside run.json)::
+    ``rundir`` has ``path`` and ``write_json(name, data)``; ``step`` is the env
+    step the loop continues from (0 for a new run). Example::
 
         @hookimpl
         def poel_run_start(rundir, step):
@@ -126,12 +101,10 @@ def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: b
 def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | None:
     """Extra replay fields for one env step, or None.
 
-    Called after every reset (``info["t"] == 0``) and every agent step, with
-    the environment's ``info`` (``ee_position`` (3,), ``object_positions``
-    {name: (3,)}, ``labels``, ``state``, ``t``) and the episode's ``plan``
-    (``plan.mode``: ``"explore"``, ``"achieve"`` ...). Every field must have
-    the same shape at every step (the replay stores (T, ...) arrays); the
-    fields of all implementations are merged. Example::
+    Called after every reset (``info["t"] == 0``) and agent step with the env's
+    ``info`` (``ee_position`` (3,), ``object_positions`` {name: (3,)},
+    ``labels``, ``state``, ``t``) and the episode's ``plan`` (``plan.mode``).
+    A field keeps one shape at every step; all implementations' are merged. Example::
 
         @hookimpl
         def poel_step_fields(info):
@@ -143,9 +116,8 @@ def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | 
 def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, float] | None:
     """Numbers to log at the end of an episode, or None.
 
-    ``summary`` holds the loop's own numbers for the episode (``episode/length``,
-    ``episode/mode_<mode>`` ...), ``step`` the env step reached; the returned
-    numbers are logged with them at the next logging step. Example::
+    ``summary``: the loop's own numbers (``episode/length``, ``episode/mode_<mode>``
+    ...); the returned ones are logged with them. Example::
 
         @hookimpl
         def poel_episode_end(summary):
@@ -157,8 +129,7 @@ def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, fl
 def poel_run_end(rundir: Any, step: int, result: Mapping[str, Any] | None) -> None:
     """When the loop returns (its steps reached, or ``run.time_limit``): after the final checkpoint.
 
-    ``result`` is the final evaluation (``categories``, ``goals``) or None
-    when the run has none. Not called when the loop stops with an error. Example::
+    ``result``: the final evaluation or None; not called when the loop stops with an error. Example::
 
         @hookimpl
         def poel_run_end(rundir, result):

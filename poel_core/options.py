@@ -1,14 +1,10 @@
 """The option channel: ``--set sim.<key>=V`` (and ``detector.``, ``interpreter.``, ``speech.``) to a factory.
 
-Every command that builds a backend passes its ``--set`` items through
-:func:`split`: an item whose first part names a backend section is that
-backend's option, the rest stay config overrides (``agent.*``, ``run.*``).
-:func:`resolve` checks each option against the record's declared
+:func:`split` sorts ``--set`` items into backend options and config
+overrides; :func:`resolve` checks options against the record's declared
 :class:`~poel_core.records.Option` list (an unknown key or a bad value is a
-:class:`~poel_core.errors.ConfigError` naming the choices), fills in the
-declared environment fallbacks and returns the factory's keyword arguments:
-plain JSON, saved in ``run.json`` as ``options`` and read back by
-``--resume`` and ``poel eval``.
+``ConfigError`` naming the choices) and adds the environment fallbacks. The
+result is plain JSON, saved in ``run.json`` and read back by ``--resume`` and ``poel eval``.
 """
 
 from __future__ import annotations

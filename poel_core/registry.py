@@ -1,20 +1,14 @@
 """Plugin loading and backend lookup.
 
-Plugins are found through the ``poel`` entry-point group and loaded one by
-one: a plugin that fails to import, declares a misspelled hook, raises from
-a hook (``SystemExit`` included), returns the wrong type or registers a name
-that is already taken is recorded as a :class:`PluginFailure` and skipped,
-so one broken plugin never takes the CLI down.
+Entry points of the ``poel`` group load one by one: a plugin that fails to
+import, misspells a hook, raises from one (``SystemExit`` included), returns
+the wrong type or takes a taken name is recorded as a :class:`PluginFailure`
+and skipped, so one broken plugin never takes the CLI down. Names are first
+come, first served: the plugins shipped with POEL (:data:`BUILTIN_DISTRIBUTIONS`)
+first, then the others by entry-point name, the core's commands reserved before any.
 
-Names are first come, first served, in a fixed order no entry-point name can
-jump: the plugins shipped with POEL (:data:`BUILTIN_DISTRIBUTIONS`) first,
-then the others by entry-point name; the core's own commands are reserved
-before any plugin's (:meth:`Registry.reserve_commands`). A plugin that asks
-for a taken name is refused whole, and its failure names both distributions.
-
-Environment switches: ``POEL_PLUGINS=a,b`` loads only these entry points,
-``POEL_DISABLE_PLUGINS=a,b`` never these, ``POEL_STRICT_PLUGINS=1`` re-raises
-load errors (for plugin authors).
+``POEL_PLUGINS=a,b`` loads only these entry points, ``POEL_DISABLE_PLUGINS=a,b``
+never these, ``POEL_STRICT_PLUGINS=1`` re-raises load errors (for plugin authors).
 """
 
 from __future__ import annotations
@@ -216,11 +210,7 @@ class Registry:
         info.backends.append(record)
 
     def reserve_commands(self, names: Iterable[str], owner: str = "core") -> None:
-        """Reserve the core's command names: every plugin that registered a clashing one is refused whole.
-
-        Called before the CLI builds its parser, so a plugin command named
-        ``run`` (or ``goals``) can neither shadow nor break a core command.
-        """
+        """Reserve the core's command names (before the parser is built): a plugin with a clashing one is refused."""
         for cmd in names:
             self.reserved[" ".join(cmd.split())] = owner
         clashes: dict[str, tuple[str, str]] = {}
@@ -277,12 +267,7 @@ class Registry:
         return self._table(kind)[name][1]
 
     def create(self, kind: str, name: str, **options: Any) -> Any:
-        """Build backend ``name`` of ``kind`` with ``options``.
-
-        A factory that returns an object without the kind's methods (None, a
-        string, ...) is that plugin's error, in one line, rather than an
-        AttributeError far from its cause.
-        """
+        """Build backend ``name`` of ``kind``; a factory whose result lacks the kind's methods is the plugin's error."""
         built = self.get(kind, name).factory(**options)
         missing = [m for m in REQUIRED_METHODS.get(kind, ()) if not callable(getattr(built, m, None))]
         if missing:
@@ -341,10 +326,8 @@ def create(kind: str, name: str, **options: Any) -> Any:
 class RunHooks:
     """The run hooks of one run: every loaded plugin that implements one, then the run's own callbacks.
 
-    A fresh plugin manager per run, so a run's callbacks (objects with
-    ``@hookimpl`` methods named after :data:`hookspecs.RUN_HOOKS`) never
-    leak into another run. Results of a hook are returned in registration
-    order: plugins first, then the callbacks in the order given.
+    A fresh plugin manager per run, so callbacks never leak into another run;
+    results come plugins first, then the callbacks in the order given.
     """
 
     def __init__(self, callbacks: Iterable[object] = (), registry: Registry | None = None) -> None:

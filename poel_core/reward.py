@@ -15,9 +15,8 @@ device=..., **options)`` and used in two places:
   ``object_positions`` (B, T, N, 3) in the order of ``context.object_names``,
   ``initial_heights`` (B, T, N), ``is_first`` (B, T).
 
-Terms that read only ground truth may also take numpy batches (the result is
-then numpy). ``**options`` come from ``agent.explorer.reward_options.<term>``,
-where the method writes the record's declared options with their defaults.
+Ground-truth terms may also take numpy batches. ``**options`` come from
+``agent.explorer.reward_options.<term>`` (the record's declared options, with defaults).
 """
 
 from __future__ import annotations

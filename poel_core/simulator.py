@@ -1,10 +1,8 @@
 """What a simulator backend must offer (a structural protocol), and the conventions it must meet.
 
-The environment, goal rendering and the scripted controller use only this
-interface. Goals, success tests and labels are computed from
-:class:`SimState`, so they mean the same on every backend only if every
-backend meets these conventions (the kit, :mod:`poel_core.testing`, checks
-them; the cross-backend checks compare a backend with PyBullet):
+Goals, success tests and labels are computed from :class:`SimState`, so they
+mean the same on every backend only if every backend meets these (the kit
+checks them; the cross-backend checks compare a backend with PyBullet):
 
 Scene
     ``factory(scene=SCENE, **options)`` builds exactly that scene (the
@@ -12,10 +10,9 @@ Scene
     :class:`poel_task_tabletop.scene.Scene`), exposed as ``self.scene``: passed,
     never looked up. Every object of ``scene.objects`` exists under its ``name``.
 Units and frames
-    Metres, radians, seconds. World frame: z up, the table top at z = 0,
-    the robot base at the origin facing +x. ``step(n)`` advances ``n``
-    physics substeps of ``1 / scene.physics_hz`` s; one agent step is
-    ``scene.substeps`` of them.
+    Metres, radians, seconds. World frame: z up, the table top at z = 0, the
+    robot base at the origin facing +x. ``step(n)`` advances ``n`` substeps of
+    ``1 / scene.physics_hz`` s; one agent step is ``scene.substeps`` of them.
 Quaternions
     ``(x, y, z, w)``, scalar last (PyBullet's order; MuJoCo stores
     ``(w, x, y, z)``: convert). After ``reset`` a cube's quaternion is its
@@ -31,19 +28,17 @@ Robot
     frame) and ``EE_LATERAL`` along its local y. ``reset`` puts the joints
     at ``scene.robot.home``. The gripper is one closure in [0, 1], 0 open.
 Rendering
-    The fixed camera of ``scene.camera`` (eye, target, up, vertical field of
-    view; default size ``width`` x ``height``). ``Frame.rgb`` (H, W, 3)
-    uint8; ``Frame.depth`` (H, W) float32 metres along the camera's z axis
-    (not a normalised depth buffer); ``Frame.segmentation`` (H, W) int32 with
-    id ``i`` for ``scene.objects[i]`` (cubes, then boxes) and -1 for
-    background, table and robot, and ``Frame.seg_ids == dict(enumerate(
-    o.name for o in scene.objects))``. ``Frame.camera`` is a
-    :class:`~poel_core.records.CameraParams` in the OpenCV convention (x
-    right, y down, z forward) whose projection of an object's centre falls on
-    its segmentation mask.
+    The fixed camera of ``scene.camera`` (default size ``width`` x
+    ``height``). ``Frame.rgb`` (H, W, 3) uint8; ``Frame.depth`` (H, W) float32
+    metres along the camera's z axis (not a normalised depth buffer);
+    ``Frame.segmentation`` (H, W) int32: id ``i`` for ``scene.objects[i]``
+    (cubes, then boxes), -1 for background, table and robot, and
+    ``Frame.seg_ids == dict(enumerate(o.name for o in scene.objects))``.
+    ``Frame.camera`` is a :class:`~poel_core.records.CameraParams` (OpenCV: x
+    right, y down, z forward) whose projection of an object's centre falls
+    on its mask.
 
-Capabilities (strings in the backend record) announce the optional parts:
-``"depth"``, ``"segmentation"``, ``"set_state"``.
+Capabilities announce the optional parts: ``depth``, ``segmentation``, ``set_state``.
 """
 
 from __future__ import annotations
@@ -80,11 +75,7 @@ class Simulator(Protocol):
         ...
 
     def control(self, joint_targets: np.ndarray, gripper: float) -> None:
-        """Set position targets for the 7 joints (rad, the chain above) and the gripper closure in [0, 1].
-
-        Targets are held until the next call; the arm reaches a 0.3 rad step
-        within 1 s of simulated time (the kit's check).
-        """
+        """Hold position targets for the 7 joints (rad) and the gripper closure; a 0.3 rad step is reached in 1 s."""
         ...
 
     def step(self, n: int = 1) -> None:

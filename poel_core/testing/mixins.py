@@ -61,12 +61,8 @@ class DetectorConformance:
 
 
 class RewardConformance:
-    """Supply a ``reward_term`` fixture built with ``checks.REWARD_DIMS``.
-
-    Capabilities: ``binary`` (0/1 rewards), ``torch`` (accepts torch batches),
-    ``differentiable`` (gradients reach the features), ``learned`` (trains and
-    checkpoints exactly).
-    """
+    """Supply a ``reward_term`` fixture built with ``checks.REWARD_DIMS``; capabilities: binary, torch,
+    differentiable (gradients reach the features), learned (trains and checkpoints exactly)."""
 
     capabilities: ClassVar[set[str]] = set()
 
