@@ -36,6 +36,34 @@ def test_ablations_only_when_asked():
     assert "blue" in picked[0].spec.purpose
 
 
+def test_purpose_term_options_reach_only_the_methods_that_sum_the_term():
+    from poel_trainer.methods import resolve
+
+    from poel_core.errors import ConfigError
+
+    shared = ["agent.explorer.reward_scale=std", "agent.explorer.reward_options.disagreement.heads=3"]
+    soft = ["agent.explorer.reward_options.purpose_proximity.soft=true"]
+    runs = paper_grid("/tmp/x", seeds=1, lexa_seeds=1, overrides=shared + soft, ablations=True)
+    got = {r.label: r.spec.overrides for r in runs}
+    for label in ("poel-blue", "poel-green", "poel-blue-rewards-only"):
+        assert got[label] == shared + soft
+    for label in ("lexa", "alan", "poel-blue-starts-only"):
+        assert got[label] == shared
+    # each run's config is valid as given (LEXA would refuse the purpose term's option as an unknown key)
+    lexa = next(r for r in runs if r.label == "lexa")
+    config = lambda spec: resolve(spec.agent, spec.preset, spec.method, spec.overrides, spec.purpose)  # noqa: E731
+    assert config(lexa.spec)["agent"]["explorer"]["reward_scale"] == "std"
+    blue = next(r for r in runs if r.label == "poel-blue")
+    assert config(blue.spec)["agent"]["explorer"]["reward_options"]["purpose_proximity"]["soft"] is True
+    with pytest.raises(ConfigError, match="unknown config key"):
+        resolve(lexa.spec.agent, lexa.spec.preset, "lexa", shared + soft)
+    # a term no method of the grid sums is a typo, not something to drop silently
+    with pytest.raises(ConfigError, match="purpose_proximty.*no method of this grid"):
+        paper_grid("/tmp/x", overrides=["agent.explorer.reward_options.purpose_proximty.soft=true"])
+    with pytest.raises(ConfigError, match="no method of this grid"):
+        paper_grid("/tmp/x", only=["lexa"], overrides=soft)
+
+
 def test_unknown_entry():
     from poel_core.errors import ConfigError
 

@@ -58,7 +58,8 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--detector", default="oracle")
     p.add_argument("--interpreter", default="rule")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="config override or backend option (sim.KEY, detector.KEY, interpreter.KEY) for every run")
+                   help="config override or backend option (sim.KEY, detector.KEY, interpreter.KEY) for every run; "
+                        "agent.explorer.reward_options.TERM.KEY only for the methods that use TERM")
     p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
     p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
     p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")

@@ -13,7 +13,7 @@ hand-started ``poel run`` with the same names write the same run directory.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -21,6 +21,10 @@ from typing import Any
 from poel_core.errors import ConfigError
 
 from ..launch import LaunchSpec
+from ..methods import get_method
+
+#: Overrides of one reward term's options; they reach only the entries whose method sums that term.
+_TERM_OPTION = "agent.explorer.reward_options."
 
 
 @dataclass(frozen=True)
@@ -63,16 +67,48 @@ def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int
         raise ConfigError(f"unknown grid entries {unknown}", f"choose from: {', '.join(known)}")
     chosen = [label for label in known if (label in only if only else label in ENTRIES)
               or (ablations and label in ABLATIONS)]
+    methods = {label: known[label]["method"] for label in chosen}
     runs = []
     for label in chosen:
         entry = known[label]
+        own = for_method(overrides, entry["method"], methods.values())
         for seed in range(lexa_seeds if label == "lexa" else seeds):
             spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
                               purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
-                              seed=seed, logdir=str(Path(root) / f"{label}-s{seed}"), overrides=list(overrides),
+                              seed=seed, logdir=str(Path(root) / f"{label}-s{seed}"), overrides=own,
                               device=device, progress=False)
             runs.append(GridRun(label, spec))
     return runs
+
+
+def _term_of(override: str) -> str | None:
+    """The reward term an ``agent.explorer.reward_options.<term>.<key>=V`` override configures, else None."""
+    key = override.split("=", 1)[0]
+    if not key.startswith(_TERM_OPTION):
+        return None
+    return key[len(_TERM_OPTION):].split(".", 1)[0]
+
+
+def for_method(overrides: Sequence[str], method: str, grid_methods: Iterable[str]) -> list[str]:
+    """The overrides one entry's runs get: every one, except options of reward terms its method does not sum.
+
+    Why: a grid compares methods under the same settings, and an option of
+    POEL's purpose terms (``...purpose_proximity.soft=true``) means nothing to
+    LEXA, whose config has no such term (a run would refuse it as an unknown
+    key). An option of a term that no method of the grid sums is still
+    refused here, so a misspelt term is not silently dropped.
+    """
+    used = {name: set(get_method(name).rewards) for name in {method, *grid_methods}}
+    everywhere = set().union(*used.values())
+    out = []
+    for override in overrides:
+        term = _term_of(override)
+        if term is not None and term not in everywhere:
+            raise ConfigError(f"{override!r} configures reward term {term!r}, which no method of this grid uses",
+                              f"use one of: {', '.join(sorted(everywhere))}")
+        if term is None or term in used[method]:
+            out.append(override)
+    return out
 
 
 GRIDS: dict[str, Callable[..., list[GridRun]]] = {"paper": paper_grid}
