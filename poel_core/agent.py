@@ -1,13 +1,9 @@
-"""What an agent plugin offers to the run loop (a structural protocol).
+"""What an agent plugin offers to the run loop (a structural protocol): actions, and updates from replay.
 
-The run loop (:mod:`poel_trainer.run`) owns the environment, replay,
-schedule, checkpoints, evaluation and logs; an agent only decides actions
-and learns from replay batches. Its factory is called as
-``factory(spec=EnvSpec, config=dict, device=str, seed=int)``; its record's
-``presets`` are complete run configs (:func:`poel_trainer.run.config.base_config`).
-A method (LEXA, POEL ...) reaches the agent as a :class:`MethodChoice`
-through the record's ``method(config, choice)``: the agent builds its own
-config from it, nobody else edits it.
+``factory(spec=EnvSpec, config=dict, device=str, seed=int)``; the record's
+``presets`` are complete run configs, and a method reaches the agent as a
+:class:`MethodChoice` through the record's ``method(config, choice)``: the
+agent builds its own config from it, nobody else edits it.
 """
 
 from __future__ import annotations
@@ -82,17 +78,14 @@ class Agent(Protocol):
 
     def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:
         """Choose explorer or achiever for training episode ``episode`` (goals come from ``replay``)."""
-        ...
 
     def act(
         self, obs: Mapping[str, np.ndarray], state: Any, mode: str, goal: Mapping[str, np.ndarray] | None = None
     ) -> tuple[np.ndarray, Any]:
         """One action (action_dim,) in [-1, 1] and the next recurrent state."""
-        ...
 
     def update(self, replay: Any, context: Any) -> dict[str, float]:
         """One gradient update from replay; returns scalar metrics (losses must be finite)."""
-        ...
 
     def state_dict(self) -> dict[str, Any]: ...
 

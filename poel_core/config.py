@@ -14,6 +14,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from .errors import ConfigError
+from .records import FALSE_WORDS, TRUE_WORDS
 
 
 def flatten(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -29,38 +30,28 @@ def flatten(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def _parse(raw: str, like: Any, key: str) -> Any:
+    """``raw`` as the type of the preset's value ``like`` (lists: JSON or comma-separated; None: JSON or text)."""
     if isinstance(like, bool):
-        low = raw.strip().lower()
-        if low in {"1", "true", "yes", "on"}:
-            return True
-        if low in {"0", "false", "no", "off"}:
-            return False
-        raise ConfigError(f"config key {key!r} expects true/false, got {raw!r}", f"use {key}=true or {key}=false")
-    if isinstance(like, (int, float)) and not isinstance(like, bool):
+        if raw.strip().lower() not in TRUE_WORDS | FALSE_WORDS:
+            raise ConfigError(f"config key {key!r} expects true/false, got {raw!r}", f"use {key}=true or {key}=false")
+        return raw.strip().lower() in TRUE_WORDS
+    if isinstance(like, (int, float)):
         try:
             value = float(raw)
         except ValueError:
             raise ConfigError(f"config key {key!r} expects a number, got {raw!r}", f"use {key}=<number>") from None
         if not math.isfinite(value):
             raise ConfigError(f"config key {key!r} must be a finite number, got {raw!r}", f"use {key}=<number>")
-        if isinstance(like, int):
-            if not value.is_integer():
-                raise ConfigError(f"config key {key!r} expects a whole number, got {raw!r}",
-                                  f"use {key}=<integer>")
-            return int(value)
-        return value
-    if isinstance(like, (list, tuple)):
-        try:
-            value = json.loads(raw)
-        except json.JSONDecodeError:
-            value = [s.strip() for s in raw.split(",") if s.strip()]
-        return list(value) if isinstance(value, (list, tuple)) else [value]
-    if like is None:
-        try:
-            return json.loads(raw)
-        except json.JSONDecodeError:
-            return raw
-    return raw
+        if isinstance(like, int) and not value.is_integer():
+            raise ConfigError(f"config key {key!r} expects a whole number, got {raw!r}", f"use {key}=<integer>")
+        return int(value) if isinstance(like, int) else value
+    if like is not None and not isinstance(like, (list, tuple)):
+        return raw
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw if like is None else [s.strip() for s in raw.split(",") if s.strip()]
+    return value if like is None or isinstance(value, list) else [value]  # JSON gives a list or one value
 
 
 def apply_overrides(cfg: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:

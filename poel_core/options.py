@@ -1,10 +1,6 @@
 """The option channel: ``--set sim.<key>=V`` (and ``detector.``, ``interpreter.``, ``speech.``) to a factory.
 
-:func:`split` sorts ``--set`` items into backend options and config
-overrides; :func:`resolve` checks options against the record's declared
-:class:`~poel_core.records.Option` list (an unknown key or a bad value is a
-``ConfigError`` naming the choices) and adds the environment fallbacks. The
-result is plain JSON, saved in ``run.json`` and read back by ``--resume`` and ``poel eval``.
+Checked against the record's declared options (``docs/plugins.md``, "Options"): plain JSON, saved in ``run.json``.
 """
 
 from __future__ import annotations

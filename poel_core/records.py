@@ -17,17 +17,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-_TRUE, _FALSE = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
+#: The words a boolean option or config value may be written as.
+TRUE_WORDS, FALSE_WORDS = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
 
 
 @dataclass(frozen=True)
 class Option:
-    """One typed keyword option of a backend's factory, listed by ``poel plugins``, checked before any build.
+    """One typed keyword option of a backend's factory (``docs/plugins.md``, "Options").
 
-    ``type``: str, int, float or bool; ``default`` None means "not set" (the
-    factory's own default, or ``env``, applies); ``choices`` limits the
-    values; ``env`` names an environment variable read when the option is
-    not set (a documented fallback, nothing more).
+    ``type``: str, int, float or bool; ``default`` None: not set (the factory's
+    own default, or the ``env`` variable's value, applies).
     """
 
     name: str
@@ -50,9 +49,9 @@ class Option:
         """``raw`` (a CLI string, or a JSON value from run.json) as this option's type; ValueError names the fault."""
         where, value = where or self.name, raw
         if self.type is bool and not isinstance(raw, bool):
-            if str(raw).strip().lower() not in _TRUE | _FALSE:
+            if str(raw).strip().lower() not in TRUE_WORDS | FALSE_WORDS:
                 raise ValueError(f"{where} expects true or false, got {raw!r}")
-            value = str(raw).strip().lower() in _TRUE
+            value = str(raw).strip().lower() in TRUE_WORDS
         elif self.type in (int, float):
             try:
                 value = float(raw) if not isinstance(raw, bool) else math.nan
@@ -74,11 +73,7 @@ class Option:
 
 @dataclass(frozen=True)
 class Backend:
-    """One backend a plugin offers: ``factory(**options)`` builds it (heavy imports inside, so listing stays fast).
-
-    ``options`` declares what ``--set <section>.<name>=VALUE`` may pass; a
-    backend that declares none takes none from the command line.
-    """
+    """One backend a plugin offers: ``factory(**options)`` builds it, with only the declared ``options``."""
 
     kind: ClassVar[str] = "backend"
 
@@ -219,13 +214,7 @@ class Detection(Record):
     kind: str = ""
 
     def as_scene_object(self, scene_objects: Sequence[SceneObject] = ()) -> SceneObject:
-        """The detection as the interpreter's input record.
-
-        Colour, kind and size come from the detection when the detector set
-        them, else from the object of that name in ``scene_objects`` (the
-        simulator's ``scene.objects``, passed by the caller: a record holds no
-        scene), else from the label itself ("yellow_ball" -> yellow, ball).
-        """
+        """The interpreter's input: colour and kind as detected, else as :meth:`SceneObject.named` has them."""
         base = SceneObject.named(self.label, scene_objects)
         return SceneObject(self.label, self.colour or base.colour, self.kind or base.kind, base.size)
 
@@ -289,10 +278,9 @@ class CameraParams(Record):
 
 @dataclass
 class Frame:
-    """A rendered frame; ``segmentation`` maps pixels to scene-object names via ``seg_ids``.
+    """A rendered frame (see :mod:`poel_core.simulator`, Rendering): ``seg_ids`` maps segmentation ids to names.
 
-    rgb: (H, W, 3) uint8; depth: (H, W) float32 metres along the camera z axis;
-    segmentation: (H, W) int32 ids, -1 for background/robot/table.
+    rgb (H, W, 3) uint8; depth (H, W) float32 metres; segmentation (H, W) int32, -1 for background.
     """
 
     rgb: np.ndarray

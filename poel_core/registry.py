@@ -1,14 +1,10 @@
 """Plugin loading and backend lookup.
 
-Entry points of the ``poel`` group load one by one: a plugin that fails to
-import, misspells a hook, raises from one (``SystemExit`` included), returns
-the wrong type or takes a taken name is recorded as a :class:`PluginFailure`
-and skipped, so one broken plugin never takes the CLI down. Names are first
-come, first served: the plugins shipped with POEL (:data:`BUILTIN_DISTRIBUTIONS`)
-first, then the others by entry-point name, the core's commands reserved before any.
-
-``POEL_PLUGINS=a,b`` loads only these entry points, ``POEL_DISABLE_PLUGINS=a,b``
-never these, ``POEL_STRICT_PLUGINS=1`` re-raises load errors (for plugin authors).
+A plugin that fails to import, misspells a hook, raises from one, returns the
+wrong type or takes a taken name is recorded as a :class:`PluginFailure` and
+skipped. Names are first come, first served: :data:`BUILTIN_DISTRIBUTIONS`
+first, then by entry-point name. ``POEL_PLUGINS=a,b`` loads only these,
+``POEL_DISABLE_PLUGINS=a,b`` never these, ``POEL_STRICT_PLUGINS=1`` re-raises.
 """
 
 from __future__ import annotations
@@ -24,7 +20,7 @@ import pluggy
 
 from . import hookspecs
 from .errors import DuplicateBackendError, PluginLoadError, PoelError, UnknownBackendError
-from .records import BACKEND_TYPES, Backend, Interpretation
+from .records import BACKEND_TYPES, TRUE_WORDS, Backend, Interpretation
 
 ENTRY_POINT_GROUP = "poel"
 ENV_ALLOW = "POEL_PLUGINS"
@@ -101,7 +97,7 @@ class Registry:
     """The loaded plugins and their backends, looked up by kind and name."""
 
     def __init__(self, strict: bool | None = None) -> None:
-        env_strict = os.environ.get(ENV_STRICT, "").strip().lower() in {"1", "true", "yes", "on"}
+        env_strict = os.environ.get(ENV_STRICT, "").strip().lower() in TRUE_WORDS
         self.strict = env_strict if strict is None else strict
         self.pm = pluggy.PluginManager(hookspecs.PROJECT)
         self.pm.add_hookspecs(hookspecs)

@@ -51,7 +51,6 @@ class RewardTerm(Protocol):
 
     def __call__(self, batch: Mapping[str, Any], context: RewardContext) -> Any:
         """Reward with the batch's leading shape: (B,) or (H, N)."""
-        ...
 
 
 @runtime_checkable
@@ -60,12 +59,9 @@ class LearnedRewardTerm(RewardTerm, Protocol):
 
     def train_step(self, batch: Mapping[str, Any], context: RewardContext) -> dict[str, float]:
         """One optimiser step on a real (B, T) batch; returns scalar metrics named ``<name>/<metric>``."""
-        ...
 
     def checkpoint(self) -> dict[str, Any]:
         """Parameters and optimiser state as nested numpy arrays and JSON values."""
-        ...
 
     def restore(self, state: Mapping[str, Any]) -> None:
         """Inverse of :meth:`checkpoint` (exact)."""
-        ...

@@ -60,36 +60,28 @@ class Simulator(Protocol):
 
     def reset(self, seed: int | None = None) -> SimState:
         """Put the robot at ``scene.robot.home`` (gripper open) and every object at its scene pose, at rest."""
-        ...
 
     def get_state(self) -> SimState:
         """Ground truth: joints (7,) rad, gripper closure, ``ee_position`` (3,) m, object poses (m, x-y-z-w)."""
-        ...
 
     def set_state(self, state: SimState) -> None:
         """Teleport robot joints, gripper and objects to ``state`` (velocities zeroed)."""
-        ...
 
     def set_object_pose(self, name: str, position: Sequence[float], quat: Sequence[float]) -> None:
         """Teleport one object (used to put a fallen cube back)."""
-        ...
 
     def control(self, joint_targets: np.ndarray, gripper: float) -> None:
         """Hold position targets for the 7 joints (rad) and the gripper closure; a 0.3 rad step is reached in 1 s."""
-        ...
 
     def step(self, n: int = 1) -> None:
         """Advance the physics ``n`` substeps."""
-        ...
 
     def render(
         self, width: int | None = None, height: int | None = None, depth: bool = False, segmentation: bool = False
     ) -> Frame:
         """Render the fixed scene camera (default size: ``scene.camera``); see Rendering above."""
-        ...
 
     def camera(self, width: int | None = None, height: int | None = None) -> CameraParams:
         """Intrinsics and extrinsics of the scene camera at that resolution."""
-        ...
 
     def close(self) -> None: ...

@@ -8,18 +8,14 @@ from typing import Protocol, runtime_checkable
 
 from .records import Purpose, SceneObject
 
-#: Verbs and frames of purpose sentences; offline recognisers use these, with
-#: the scene's object words, to build a grammar of likely purposes.
+#: The words of purpose sentences, from which offline recognisers build a grammar with the scene's words:
+#: frames, actions, verbs with a destination ("put ... in"), its prepositions, exclusions ("except"),
+#: and pronouns for a noun phrase said first ("the blue cube, pick it up").
 PURPOSE_VERBS = ("learn to", "")
 PURPOSE_ACTIONS = ("manipulate", "pick up", "lift", "push", "move", "grasp", "reach", "touch", "play with")
-#: Verbs that take a destination ("put the red cube in the grey box").
 PURPOSE_PLACEMENTS = ("put", "sort", "stack")
-#: Prepositions that introduce that destination.
 PURPOSE_PLACES = ("in", "into", "inside", "on", "onto", "next to")
-#: Words that open an exclusion ("everything except the blue cube").
 PURPOSE_EXCLUSIONS = ("except", "except for", "but not", "not", "apart from", "other than")
-#: Words that stand for the object of a sentence whose noun phrase came first
-#: ("the blue cube, pick it up").
 PURPOSE_PRONOUNS = ("it", "them")
 
 

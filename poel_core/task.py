@@ -36,15 +36,12 @@ class Task(Protocol):
 
     def goals(self, scene: Any = None) -> Sequence[Any]:
         """The evaluation goals on ``scene`` (None: ``self.scene``), in a fixed order."""
-        ...
 
     def goal_images(self, sim: Any, goals: Sequence[Any], size: int | None = None) -> dict[str, Any]:
         """Goal name -> (size, size, 3) uint8 image of ``sim`` set to the goal's target state."""
-        ...
 
     def make_env(self, sim: Any, **kwargs: Any) -> Any:
         """The Gymnasium environment over ``sim`` (a simulator, or a simulator backend's name)."""
-        ...
 
 
 _TASKS: weakref.WeakKeyDictionary[Registry, dict[str, Any]] = weakref.WeakKeyDictionary()

@@ -1,13 +1,9 @@
 """Entry point of ``poel``: parse, dispatch, and turn user errors into one line + exit 2.
 
-Commands are one word (``plugins``) or two (``goals render``: a group that
-several plugins may add to). The core's names are reserved first, and a
-plugin command whose set-up raises is dropped with its plugin (``poel
-plugins`` lists it as failed), so no plugin can break another command.
-
-Exit codes: 0 done; 2 a problem the user can fix (one line on stderr); 130
-interrupted; 141 stdout was closed before the output was written (``poel run
-... | head -1``: the run's checkpoint and completion record are written all the same).
+Commands are one word or two (``goals render``: a group several plugins add
+to); a plugin command whose set-up raises is dropped with its plugin. Exit
+codes: 0 done; 2 a problem the user can fix; 130 interrupted; 141 stdout was
+closed before the output was written (the run's files are written all the same).
 """
 
 from __future__ import annotations

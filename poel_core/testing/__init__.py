@@ -1,20 +1,11 @@
-"""Conformance kit for POEL backends, published as a pytest plugin.
+"""Conformance kit for POEL backends, published as a pytest plugin (examples: ``docs/plugins.md``).
 
-A backend package subclasses a mixin and supplies one fixture; ``capabilities``
-flags select the optional checks (see ``docs/plugins.md``)::
-
-    class TestMine(InterpreterConformance):
-        capabilities = {"text", "exact"}
-
-        @pytest.fixture
-        def interpreter(self):
-            return MyInterpreter()
-
-The kernel's kit needs no task and no physics engine; the checks that need
-the tabletop task (its goals and environment, and a simulator held to the
-PyBullet reference with one ``CrossBackendConformance`` subclass) ship with
-the task, in ``poel_task_tabletop.testing``. Outside pytest the ``check_*``
-functions raise ``AssertionError`` naming the broken rule.
+A backend package subclasses a mixin, supplies its fixture and sets
+``capabilities`` to select the optional checks; outside pytest the
+``check_*`` functions raise ``AssertionError`` naming the broken rule. The
+checks that need the tabletop task (and the cross-backend pair checks
+against PyBullet, one ``CrossBackendConformance`` subclass) ship with the
+task, in ``poel_task_tabletop.testing``.
 """
 
 from .checks import check_detector, check_interpreter, check_reward, check_simulator

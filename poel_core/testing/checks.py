@@ -1,9 +1,7 @@
 """Plain check functions: each raises AssertionError naming the rule a backend breaks.
 
-The kit holds no scene: a simulator is checked against its own ``sim.scene``;
-interpreters and reward terms get the small fixed inputs below
-(:data:`REFERENCE_OBJECTS`, :data:`REFERENCE_CUBES`), the names and sizes of
-the paper's objects, so that their purposes have right answers.
+A simulator is checked against its own ``sim.scene``; interpreters and reward
+terms get fixed inputs (the paper's objects), so their purposes have right answers.
 """
 
 from __future__ import annotations
