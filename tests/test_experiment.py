@@ -81,9 +81,13 @@ def test_two_run_grid_on_local_ray(tmp_path, capsys):
     args = ["experiment", "--grid", "paper", "--only", "poel-blue,lexa", "--seeds", "1", "--lexa-seeds", "1",
             "--config", "smoke", "--steps", "40", "--root", str(root), "--parallel", "2", "--threads", "1",
             "--json"]
-    assert main([*args, "--export", str(exp)]) == 0
+    assert main([*args, "--export", str(exp), "--diagnostics"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [r["status"] for r in out["runs"]] == ["done", "done"]
+    for run in ("poel-blue-s0", "lexa-s0"):  # measured as each finished, while its checkpoint was there
+        names = {"diagnose.json", "probe.json"} | {f"eval-start-{c}_cube.json" for c in ("red", "green", "blue")}
+        assert names <= {f.name for f in (exp / run).iterdir()}, run
+        assert json.loads((exp / run / "diagnostics.json").read_text())["failed"] == {}
     assert [Path(r["exported"]).name for r in out["runs"]] == ["poel-blue-s0", "lexa-s0"]  # exported as they finished
     for name in ("results.md", "results.csv", "results.json", "figure2.png", "focus.png"):
         assert (exp / name).stat().st_size > 0, name

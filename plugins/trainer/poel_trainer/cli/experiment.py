@@ -68,6 +68,9 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
                    help="results directory to commit, e.g. docs/results/<grid-name>: runs complete there are "
                    "skipped, finished runs are exported there, tables and figures are written there; "
                    "give the same DIR on every call")
+    p.add_argument("--diagnostics", action="store_true",
+                   help="with --export: as each run finishes, also write its diagnose.json, probe.json and "
+                   "eval-start-<cube>.json (3 episodes per goal from near each cube) into its export")
     p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
@@ -75,6 +78,7 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
 def _experiment(args: argparse.Namespace) -> int:
     from ..experiment import GRIDS
     from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.diagnostics import measure
     from ..experiment.export import export_run
     from ..experiment.grid import export_dir
     from ..experiment.plots import figure2, focus_plot
@@ -83,6 +87,8 @@ def _experiment(args: argparse.Namespace) -> int:
 
     if args.grid not in GRIDS:
         raise ConfigError(f"unknown grid {args.grid!r}", f"choose one of: {', '.join(GRIDS)}")
+    if args.diagnostics and args.export is None:
+        raise ConfigError("--diagnostics writes into the runs' exports", "add --export DIR")
     if args.seeds < 1 or args.lexa_seeds < 0:
         raise ConfigError("--seeds must be >= 1 and --lexa-seeds >= 0", "e.g. --seeds 3 --lexa-seeds 9")
     root = args.root or f"runs/{args.grid}-{args.config}"
@@ -107,6 +113,9 @@ def _experiment(args: argparse.Namespace) -> int:
         """Export a run the moment it finishes, so a session cut short keeps every finished run."""
         if args.export is not None and (row["status"] == "done" or row.get("complete") == "live"):
             row["exported"] = export_run(run.spec.logdir, export_dir(run, args.export))["to"]
+            if args.diagnostics and not (export_dir(run, args.export) / "diagnostics.json").exists():
+                cubes = [c.name for c in get_task(run.spec.task_name()).scene.cubes]
+                row["diagnostics"] = measure(run.spec.logdir, export_dir(run, args.export), cubes)
 
     status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
                       progress=not args.json, export=args.export, on_done=export)
