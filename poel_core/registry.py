@@ -112,34 +112,24 @@ class Registry:
     def load_entry_points(self, group: str = ENTRY_POINT_GROUP) -> Registry:
         """Load every entry point of ``group`` that the allow/block lists admit."""
         allow, block = _env_list(ENV_ALLOW), _env_list(ENV_BLOCK) or set()
-
-        def order(ep: metadata.EntryPoint) -> tuple[bool, str]:
-            return (ep.dist is None or ep.dist.name not in BUILTIN_DISTRIBUTIONS), ep.name
-
-        for ep in sorted(metadata.entry_points(group=group), key=order):
-            if (allow is not None and ep.name not in allow) or ep.name in block:
-                continue
-            dist, version = (ep.dist.name, ep.dist.version) if ep.dist is not None else ("?", "?")
-            try:
-                module = ep.load()
-            except KeyboardInterrupt:
-                raise
-            except BaseException as exc:  # any import-time failure (sys.exit too) is the plugin's, not ours
-                self._fail(ep.name, dist, exc)
-                continue
-            self.add_plugin(module, ep.name, dist, version)
+        eps = sorted(metadata.entry_points(group=group),  # the shipped plugins first, then the others by name
+                     key=lambda ep: (ep.dist is None or ep.dist.name not in BUILTIN_DISTRIBUTIONS, ep.name))
+        for ep in eps:
+            if (allow is None or ep.name in allow) and ep.name not in block:
+                dist, version = (ep.dist.name, ep.dist.version) if ep.dist is not None else ("?", "?")
+                self.add_plugin(ep, ep.name, dist, version)
         return self
 
     def add_plugin(self, plugin: object, name: str, distribution: str = "?", version: str = "?") -> bool:
-        """Register one plugin object; returns False (and records why) if it fails."""
+        """Register one plugin object (an entry point is loaded first); returns False (and records why) if it fails."""
         try:
+            plugin = plugin.load() if isinstance(plugin, metadata.EntryPoint) else plugin
             info = self._register(plugin, name, distribution, version)
         except KeyboardInterrupt:
             raise
-        except BaseException as exc:  # SystemExit from a hook included
-            if self.pm.get_plugin(name) is plugin:
-                self.pm.unregister(name=name)
-            self._drop(name)
+        except BaseException as exc:  # an import-time failure, SystemExit from a hook included, is the plugin's
+            if self.pm.get_plugin(name) is plugin:  # registered: forget what it added
+                self._unload(name)
             self._fail(name, distribution, exc)
             return False
         self.plugins[name] = info
@@ -219,14 +209,14 @@ class Registry:
 
     def refuse(self, plugin: str, exc: BaseException) -> None:
         """Unload a registered plugin whole and record ``exc`` as its failure (e.g. its command's set-up raised)."""
-        if self.pm.get_plugin(plugin) is not None:
-            self.pm.unregister(name=plugin)
-        self._drop(plugin)
-        self.plugins.pop(plugin, None)
+        self._unload(plugin)
         self._fail(plugin, self._dists.get(plugin, "?"), exc)
 
-    def _drop(self, plugin: str) -> None:
-        """Forget every backend and command a half-registered plugin added."""
+    def _unload(self, plugin: str) -> None:
+        """Unregister a plugin and forget every backend and command it added."""
+        if self.pm.get_plugin(plugin) is not None:
+            self.pm.unregister(name=plugin)
+        self.plugins.pop(plugin, None)
         for table in self._backends.values():
             for key in [k for k, (_, p) in table.items() if p == plugin]:
                 del table[key]
