@@ -20,11 +20,7 @@ MODES = ("explore", "achieve", "eval")
 
 @dataclass(frozen=True)
 class MethodChoice:
-    """What a method asks of an agent: ``rewards`` (reward backend name -> weight in the explorer's sum).
-
-    ``start`` is the episode start (``home``, ``near_relevant``,
-    ``near_detected``), which the run loop applies.
-    """
+    """What a method asks of an agent: ``rewards`` (reward name -> weight) and ``start`` (applied by the run loop)."""
 
     name: str
     rewards: Mapping[str, float]
@@ -33,11 +29,7 @@ class MethodChoice:
 
 @dataclass(frozen=True)
 class EnvSpec:
-    """The shapes an agent is built for: ``observation`` key -> (shape, dtype name).
-
-    E.g. ``{"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}``
-    in ``state`` mode, ``{"image": ((64, 64, 3), "uint8"), ...}`` in ``pixels``.
-    """
+    """The shapes an agent is built for: ``observation`` key -> (shape, dtype), e.g. ``((3, 7), "float32")``."""
 
     obs_mode: str
     observation: Mapping[str, tuple[tuple[int, ...], str]]
@@ -69,11 +61,9 @@ class EpisodePlan:
 
 @runtime_checkable
 class Agent(Protocol):
-    """A learning agent driven by :func:`poel_trainer.run.loop.run`.
+    """A learning agent: observations without a batch axis, ``state`` its recurrent state (None at a start).
 
-    ``state`` in :meth:`act` is its recurrent state (None at an episode start);
-    observations have no batch axis; :meth:`state_dict` holds numpy arrays and
-    JSON values, so a checkpoint never pickles code.
+    :meth:`state_dict` holds numpy arrays and JSON values, so a checkpoint never pickles code.
     """
 
     def plan_episode(self, episode: int, replay: Any, rng: np.random.Generator) -> EpisodePlan:

@@ -18,10 +18,7 @@ from .records import Detection, Frame
 
 @runtime_checkable
 class Detector(Protocol):
-    """Frame -> detections; ``simulator`` is for detectors that read ground truth (``oracle``), else ignored.
-
-    An empty list means nothing was found.
-    """
+    """Frame -> detections (empty: none found); ``simulator`` is for detectors that read ground truth."""
 
     name: str
 

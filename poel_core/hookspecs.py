@@ -79,9 +79,7 @@ def poel_commands(register: Callable[..., None]) -> None:
     """
 
 
-# --------------------------------------------------------------------------
-# Run hooks: called by the training loop (poel run, every run of poel experiment)
-# --------------------------------------------------------------------------
+# ------------------------------------------------------------------ run hooks: called by the training loop
 
 
 @hookspec

@@ -68,11 +68,7 @@ def resolve(backend: Backend, given: Mapping[str, Any], section: str,
 
 def resolve_all(sets: Mapping[str, Mapping[str, Any]], backends: Mapping[str, str],
                 registry: Any | None = None, saved: Mapping[str, Mapping[str, Any]] | None = None) -> BackendOptions:
-    """Options of every section in ``backends`` (section -> backend name), all checked before any is built.
-
-    ``saved`` (a resumed run's ``options``) comes first, ``sets`` override
-    it; a section set whose backend the command does not name is an error.
-    """
+    """Options of every section in ``backends`` (section -> name), all checked first; ``sets`` override ``saved``."""
     if registry is None:
         from .registry import get_registry
 
@@ -99,11 +95,7 @@ def set_only(options: Mapping[str, Mapping[str, Any]]) -> BackendOptions:
 
 
 def setting_key(kind: str, backend: str, option: str) -> str:
-    """The ``--set`` key of one declared option, as ``poel plugins`` prints it.
-
-    Reward terms are configured inside the agent's config (the method writes
-    their declared defaults to ``agent.explorer.reward_options.<term>``).
-    """
+    """The ``--set`` key of a declared option as ``poel plugins`` shows it (a reward term's: in the agent config)."""
     section = next((s for s, k in SECTIONS.items() if k == kind), None)
     if section is not None:
         return f"{section}.{option}"

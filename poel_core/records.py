@@ -130,12 +130,9 @@ class RewardBackend(Backend):
 
 @dataclass(frozen=True)
 class AgentBackend(Backend):
-    """A learning agent (world model + explorer + achiever, or a baseline).
+    """A learning agent: ``presets`` (name -> a complete run config, plain data), ``trained`` (preset -> agent file).
 
-    ``presets``: preset name (``smoke``, ``cpu``, ``paper``) -> a complete run
-    config, data the CLI lists and overrides without building the agent;
-    ``trained``: preset -> an agent file the plugin ships; ``method(config,
-    choice) -> config`` builds the agent's part of a method from a
+    ``method(config, choice) -> config`` builds the agent's part of a
     :class:`poel_core.agent.MethodChoice` (None: no explorer, the config is kept).
     """
 

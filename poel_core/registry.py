@@ -310,11 +310,7 @@ def create(kind: str, name: str, **options: Any) -> Any:
 
 
 class RunHooks:
-    """The run hooks of one run: every loaded plugin that implements one, then the run's own callbacks.
-
-    A fresh plugin manager per run, so callbacks never leak into another run;
-    results come plugins first, then the callbacks in the order given.
-    """
+    """The run hooks of one run (a fresh plugin manager): the loaded plugins' first, then the run's callbacks."""
 
     def __init__(self, callbacks: Iterable[object] = (), registry: Registry | None = None) -> None:
         self.pm = pluggy.PluginManager(hookspecs.PROJECT)

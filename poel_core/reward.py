@@ -1,9 +1,7 @@
-"""What an intrinsic-reward term offers to the explorer.
+"""What an intrinsic-reward term offers to the explorer's weighted sum.
 
-The explorer's reward is a weighted sum of terms (LEXA: disagreement; POEL:
-+ proximity + lifting; ALAN*: + environment change), each built by the agent
-with ``create("reward", name, feature_dim=F, stoch_dim=S, action_dim=A,
-device=..., **options)`` and used in two places:
+The agent builds each term with ``create("reward", name, feature_dim=F,
+stoch_dim=S, action_dim=A, device=..., **options)`` and uses it twice:
 
 * in imagination, ``term(batch, context)`` scores torch batches with a
   leading (H, N) axis (``features`` (H, N, F), ``action`` (H, N, A)) as

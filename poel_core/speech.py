@@ -23,9 +23,8 @@ PURPOSE_PRONOUNS = ("it", "them")
 class SpeechToText(Protocol):
     """Audio (a WAV/FLAC/AIFF path) -> a :class:`Purpose`; ``vocabulary`` lists scene words to favour.
 
-    ``factory(**options)`` (``--set speech.<name>=VALUE``; ``poel listen`` also
-    passes ``mode``). The result has ``source="speech"`` and ``confidence`` in
-    [0, 1] or None; an utterance not understood is an error, not an empty text.
+    The result has ``source="speech"`` and ``confidence`` in [0, 1] or None;
+    an utterance not understood is an error, not an empty text.
     """
 
     name: str

@@ -21,11 +21,7 @@ class ObjectPose:
 
 @dataclass
 class SimState:
-    """Robot and object ground truth at one instant.
-
-    joints: (7,) rad; gripper: closure in [0, 1] (0 open); ee_position: (3,)
-    world position of the point between the fingertips; objects: name -> pose.
-    """
+    """Ground truth at one instant: joints (7,) rad, gripper closure (0 open), ee_position (3,), object poses."""
 
     joints: np.ndarray  # (7,)
     gripper: float

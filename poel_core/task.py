@@ -1,14 +1,10 @@
 """What a task offers (a structural protocol), and how the kernel finds one: by name, through the registry.
 
-A task is the world a run learns in: the scene every simulator builds, the
-evaluation goals and their categories, the purpose labels and the Gymnasium
-environment. The kernel holds no scene: it asks the registry for the task by
-name (``DEFAULT_TASK`` unless ``--task`` says otherwise; a run records its
-task in ``run.json``) and passes ``task.scene`` to what needs it.
-
-A goal (an item of ``task.goals(scene)``) has ``name``, ``category`` (one of
-``task.categories``), ``object``, ``description``,
-``target_state(scene) -> SimState`` and ``success(state, scene) -> bool``.
+The kernel holds no scene: it asks for the task by name (``DEFAULT_TASK``
+unless ``--task`` or a run's ``run.json`` names another) and passes
+``task.scene`` to what needs it. A goal (an item of ``task.goals(scene)``)
+has ``name``, ``category`` (one of ``task.categories``), ``object``,
+``description``, ``target_state(scene) -> SimState`` and ``success(state, scene) -> bool``.
 """
 
 from __future__ import annotations

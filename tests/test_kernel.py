@@ -16,8 +16,9 @@ from pathlib import Path
 KERNEL = Path(__file__).resolve().parents[1] / "poel_core"
 HEAVY = ("torch", "pybullet", "mujoco", "matplotlib")
 PLUGIN_PACKAGES = ("poel_task_tabletop", "poel_trainer")
-#: about 2,000 lines of code (docstrings and comments included it is more); the kernel grew past 9,000 once
-MAX_LINES = 3000
+#: ``find poel_core -name '*.py' | xargs wc -l``, docstrings, comments and blank lines included: about 2,200
+#: (2,841 before the purpose command and pipeline moved to the trainer); the kernel grew past 9,000 once
+MAX_LINES = 2200
 
 
 def kernel_modules() -> list[str]:
@@ -56,5 +57,5 @@ def test_the_kernel_names_no_plugin_package_and_holds_no_scene():
 
 
 def test_the_kernel_is_small():
-    lines = sum(len(p.read_text().splitlines()) for p in KERNEL.rglob("*.py"))
+    lines = sum(len(p.read_text().splitlines()) for p in KERNEL.rglob("*.py"))  # what wc -l counts
     assert lines <= MAX_LINES, f"poel_core has {lines} lines (at most {MAX_LINES}): move task or trainer code out"

@@ -57,11 +57,7 @@ USER_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROF
 
 
 def usable_commands(registry: Registry) -> list[Command]:
-    """The core's commands plus every plugin command whose ``configure`` works on a scratch parser.
-
-    One that raises (``SystemExit`` included, e.g. an argparse conflict)
-    unloads its plugin instead of failing every command.
-    """
+    """The core's commands plus every plugin command whose ``configure`` works on a scratch parser (else refused)."""
     core = builtin.commands()
     registry.reserve_commands(c.name for c in core)
     for cmd in list(registry.commands.values()):
