@@ -59,3 +59,22 @@ def test_the_kernel_names_no_plugin_package_and_holds_no_scene():
 def test_the_kernel_is_small():
     lines = sum(len(p.read_text().splitlines()) for p in KERNEL.rglob("*.py"))  # what wc -l counts
     assert lines <= MAX_LINES, f"poel_core has {lines} lines (at most {MAX_LINES}): move task or trainer code out"
+
+
+def test_a_plugin_refused_for_a_taken_name_leaves_the_first_one_whole():
+    from poel_core import InterpreterBackend, hookimpl
+    from poel_core.registry import Registry
+
+    def plugin(backend: str) -> object:
+        class Plugin:
+            @hookimpl
+            def poel_interpreters(self):
+                return [InterpreterBackend(backend, dict, "an interpreter")]
+
+        return Plugin()
+
+    reg = Registry(strict=False)
+    assert reg.add_plugin(plugin("first"), "same", "dist-a")
+    assert not reg.add_plugin(plugin("second"), "same", "dist-b")
+    assert reg.names("interpreter") == ["first"] and list(reg.plugins) == ["same"]
+    assert "a plugin named 'same' (dist-b) is already loaded from dist-a" in reg.failures[0].error
