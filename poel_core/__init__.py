@@ -1,8 +1,7 @@
 """POEL kernel: hook specs, plugin registry, records, backend protocols, options, the CLI skeleton and the kit.
 
-It holds no task and no trainer: the paper's tabletop (``poel-task-tabletop``)
-and the trainer (``poel-trainer``) are plugins like every backend. Plugins
-import what they need from here (``from poel_core import hookimpl, SimulatorBackend``).
+No task and no trainer: the tabletop (``poel-task-tabletop``) and the trainer
+(``poel-trainer``) are plugins like every backend, and import what they need from here.
 """
 
 from __future__ import annotations

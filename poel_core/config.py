@@ -1,7 +1,6 @@
 """Config overrides: dotted ``key=value`` items, type-checked against a preset.
 
-An unknown key is an error naming the closest valid one: a typo silently
-ignored would make an experiment run with defaults.
+An unknown key is an error naming the closest one: a typo ignored would run an experiment with defaults.
 """
 
 from __future__ import annotations
@@ -29,7 +28,7 @@ def flatten(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _parse(raw: str, like: Any, key: str) -> Any:
+def parse_value(raw: str, like: Any = None, key: str = "value") -> Any:
     """``raw`` as the type of the preset's value ``like`` (lists: JSON or comma-separated; None: JSON or text)."""
     if isinstance(like, bool):
         if raw.strip().lower() not in TRUE_WORDS | FALSE_WORDS:
@@ -71,5 +70,5 @@ def apply_overrides(cfg: Mapping[str, Any], overrides: Iterable[str]) -> dict[st
         parts = key.split(".")
         for p in parts[:-1]:
             node = node[p]
-        node[parts[-1]] = _parse(raw, valid[key], key)
+        node[parts[-1]] = parse_value(raw, valid[key], key)
     return out

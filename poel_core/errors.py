@@ -1,7 +1,4 @@
-"""Errors that carry a fix: the CLI prints ``error: <message> (<hint>)`` on one line and exits 2.
-
-So scripts can tell a usage problem from a crash.
-"""
+"""Errors that carry a fix: the CLI prints ``error: <message> (<hint>)`` on one line and exits 2, not a traceback."""
 
 from __future__ import annotations
 

@@ -1,8 +1,4 @@
-"""What a purpose interpreter offers, and the checks every interpreter's output passes.
-
-The factory is called as ``factory(**options)`` (``--set interpreter.<name>=VALUE``,
-e.g. ``interpreter.model=PATH``); environment variables are only options' ``env`` fallbacks.
-"""
+"""What a purpose interpreter offers (``factory(**options)``), and the checks every interpreter's output passes."""
 
 from __future__ import annotations
 

@@ -102,9 +102,17 @@ def setting_key(kind: str, backend: str, option: str) -> str:
     return f"agent.explorer.reward_options.{backend}.{option}" if kind == "reward" else option
 
 
+def key_values(items: Iterable[str]) -> list[tuple[str, str]]:
+    """``--option KEY=VALUE`` items as (key, raw value) pairs; an item without ``=`` is an error."""
+    pairs = []
+    for item in items:
+        key, eq, raw = item.partition("=")
+        if not eq:
+            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
+        pairs.append((key.strip(), raw))
+    return pairs
+
+
 def interpreter_shorthand(options: Iterable[str]) -> list[str]:
     """``--option KEY=V`` items (the interpreter's shorthand) as ``interpreter.KEY=V`` ``--set`` items."""
-    for item in options:
-        if "=" not in item:
-            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
-    return [f"interpreter.{item}" for item in options]
+    return [f"interpreter.{key}={raw}" for key, raw in key_values(options)]

@@ -1,10 +1,6 @@
-"""Typed records shared by the core and every plugin.
+"""Typed records: the backend records plugins yield from their hooks, and the data records between backends.
 
-Backend records (:class:`SimulatorBackend`, ...) are what plugins yield from
-their hooks: a name, a factory, a one-line description, capability flags and
-options. Data records flow between backends (scene objects, detections,
-purposes, interpretations, cameras, frames): frozen dataclasses with
-``to_dict``, so they are logged as JSON and read back without executing anything.
+Data records are frozen dataclasses with ``to_dict``: logged as JSON, read back without executing anything.
 """
 
 from __future__ import annotations

@@ -1,7 +1,4 @@
-"""Nested torch state <-> numpy, so checkpoints hold arrays and JSON, never pickles.
-
-Shared by the torch-based plugins; torch is imported only inside :func:`to_torch`.
-"""
+"""Nested torch state <-> numpy for the torch plugins' checkpoints (arrays and JSON, never pickles)."""
 
 from __future__ import annotations
 

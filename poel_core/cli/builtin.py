@@ -1,8 +1,4 @@
-"""The kernel's own command, ``plugins``, and the helpers plugin commands share (``--objects``, ``--option``).
-
-Every other command is a plugin's (the trainer's ``run``, ``purpose``,
-``experiment`` ..., the tabletop task's ``goals ...`` and ``bench sim``).
-"""
+"""The kernel's one command, ``plugins`` (every other is a plugin's), and the helpers plugin commands share."""
 
 from __future__ import annotations
 
@@ -11,8 +7,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..config import parse_value
 from ..errors import ConfigError, PoelError
-from ..options import setting_key
+from ..options import key_values, setting_key
 from ..records import SceneObject
 from ..registry import Command, get_registry
 from ..task import DEFAULT_TASK, get_task
@@ -59,16 +56,7 @@ def _plugins(args: argparse.Namespace) -> int:
 
 def parse_options(items: list[str]) -> dict[str, Any]:
     """KEY=VALUE strings -> dict, values parsed as JSON when they parse."""
-    out: dict[str, Any] = {}
-    for item in items:
-        if "=" not in item:
-            raise ConfigError(f"option {item!r} is not KEY=VALUE", "write it as --option key=value")
-        k, v = item.split("=", 1)
-        try:
-            out[k.strip()] = json.loads(v)
-        except json.JSONDecodeError:
-            out[k.strip()] = v
-    return out
+    return {key: parse_value(raw) for key, raw in key_values(items)}
 
 
 def scene_objects(spec: str | None, sim: str | None, sim_options: dict[str, Any] | None = None,
