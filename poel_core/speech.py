@@ -34,12 +34,6 @@ class SpeechToText(Protocol):
 
 def scene_vocabulary(objects: Sequence[SceneObject]) -> list[str]:
     """Words a purpose about these objects is likely to use (colours, kinds, plurals)."""
-    words: list[str] = []
-    for obj in objects:
-        for w in (obj.colour, obj.kind, obj.kind + "s" if not obj.kind.endswith("x") else obj.kind + "es"):
-            if w and w not in words:
-                words.append(w)
-    for w in ("objects", "object", "things", "everything", "all", "the", "except", "not", "and"):
-        if w not in words:
-            words.append(w)
-    return words
+    words = [w for o in objects for w in (o.colour, o.kind, o.kind + ("es" if o.kind.endswith("x") else "s")) if w]
+    return list(dict.fromkeys([*words, "objects", "object", "things", "everything", "all", "the", "except", "not",
+                               "and"]))  # each word once, in first-seen order

@@ -9,6 +9,12 @@ import pytest
 from . import checks
 
 
+def _needs(test: object, capability: str, *alike: str) -> None:
+    """Skip a check the backend does not claim (``capability`` or one of ``alike``) instead of failing it."""
+    if not {capability, *alike} & set(getattr(test, "capabilities", ())):
+        pytest.skip(f"backend does not claim the {capability!r} capability")
+
+
 class InterpreterConformance:
     """Supply an ``interpreter`` fixture; set ``capabilities`` (e.g. {"exact"})."""
 
@@ -26,8 +32,7 @@ class InterpreterConformance:
         checks.interpreter_answers(interpreter, "learn to play with the yellow ball", checks.UNFAMILIAR_SCENE)
 
     def test_exact_answers(self, interpreter):
-        if "exact" not in self.capabilities:
-            pytest.skip("backend does not claim the 'exact' capability")
+        _needs(self, "exact")
         checks.check_interpreter_exact(interpreter)
 
 
@@ -46,8 +51,7 @@ class SimulatorConformance:
         checks.check_control_moves_arm(simulator)
 
     def test_set_state_roundtrip(self, simulator):
-        if "set_state" not in self.capabilities:
-            pytest.skip("backend does not claim the 'set_state' capability")
+        _needs(self, "set_state")
         checks.check_set_state_roundtrip(simulator)
 
 
@@ -73,11 +77,9 @@ class RewardConformance:
         assert reward_term.learned == ("learned" in self.capabilities), "'learned' must match the capabilities"
 
     def test_torch_batches(self, reward_term):
-        if not {"torch", "differentiable"} & self.capabilities:
-            pytest.skip("backend does not claim the 'torch' capability")
+        _needs(self, "torch", "differentiable")
         checks.check_reward_torch(reward_term, self.capabilities)
 
     def test_training_and_restore(self, reward_term):
-        if "learned" not in self.capabilities:
-            pytest.skip("backend does not claim the 'learned' capability")
+        _needs(self, "learned")
         checks.check_reward_training(reward_term)
