@@ -20,6 +20,17 @@ itself, on windows sampled from the run's own replay:
   relevant objects and away from them, and its spread. The reward terms are
   summed with equal weights, so a spread of disagreement wider than the
   binary rewards' 1 can outweigh them.
+* **values**: the explorer's and the achiever's value over their imagined
+  states: its mean, how much it varies over the start states, and its slope
+  along the features at the rollout's last state (what the actor's gradient
+  gets from the bootstrap), beside the slope of one imagined reward (the
+  achiever's, for scale). A value that does not vary over states gives the
+  actor nothing but the horizon's rewards; one whose slope is many times the
+  rewards' decides the actor's gradient alone (docs/results.md measures both
+  around the collapse every run shows at 40,000-60,000 steps).
+
+``--checkpoint`` probes an earlier checkpoint of the run (``run.keep_every``
+keeps them) instead of the latest.
 
 Only ``state``-mode runs are probed (the decoder must give back positions).
 """
@@ -29,6 +40,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +59,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--windows", type=int, default=256, help="replay windows sampled (default: 256)")
     p.add_argument("--recent", type=int, default=600, help="latest stored episodes to sample from (default: 600)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--checkpoint", default=None, metavar="DIR",
+                   help="a checkpoint directory of the run, e.g. RUN/checkpoints/ckpt_0000050000 (default: the latest)")
     p.add_argument("--json", action="store_true")
 
 
@@ -87,7 +101,8 @@ def _windows(eps: list[dict[str, np.ndarray]], n: int, length: int, rng: np.rand
     return {k: np.stack([e[k][o:o + length] for e, o in picks]) for k in eps[0]}
 
 
-def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int = 0) -> dict[str, Any]:
+def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int = 0,
+          checkpoint_dir: str | Path | None = None) -> dict[str, Any]:
     import torch
     from poel_task_tabletop import labels
     from poel_trainer.run import checkpoint
@@ -105,7 +120,14 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     cfg = meta["config"]
     if cfg["env"]["obs_mode"] != "state":
         raise ConfigError(f"{run} observes {cfg['env']['obs_mode']}", "probe a run with env.obs_mode=state")
-    path, step, state = checkpoint.require_latest(run)
+    if checkpoint_dir is None:
+        path, step, state = checkpoint.require_latest(run)
+    else:
+        path = Path(checkpoint_dir)
+        if not (path / "state.json").is_file():
+            raise ConfigError(f"{path} is not a checkpoint directory",
+                              f"pick one of {run / 'checkpoints'}/ckpt_* (run.keep_every keeps earlier ones)")
+        step, state = checkpoint.load(path)
     env = make_env(meta["sim"], cfg)
     try:
         spec = EnvSpec.from_env(env)
@@ -124,7 +146,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
 
     labels_seen: dict[str, list[np.ndarray]] = {}
     probs: dict[str, list[np.ndarray]] = {}
-    dist_l, dis_l, fire_l = [], [], []
+    dist_l, dis_l, fire_l, val_l = [], [], [], []
     for _ in range(max(windows // 32, 1)):
         data = _windows(eps, 32, length, rng)
         batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
@@ -150,6 +172,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                 dis_l.append(agent.terms["disagreement"](imagined, ctx).numpy())  # (H, N)
             if "purpose_proximity" in agent.terms:
                 fire_l.append(torch.sigmoid(agent.terms["purpose_proximity"].forward(traj["feat"])).numpy() > 0.5)
+        val_l.append(value_stats(agent, start, traj, batch))
 
     shown = Path(os.path.relpath(run.resolve())) if run.resolve().is_relative_to(Path.cwd()) else run
     out: dict[str, Any] = {"run": str(shown), "checkpoint": path.name, "step": step, "method": method.get("name", ""),
@@ -179,6 +202,42 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                                "p90": float(np.percentile(r, 90)), "std": float(r.std()),
                                "near_relevant_mean": float(r[near].mean()) if near.any() else float("nan"),
                                "elsewhere_mean": float(r[~near].mean())}
+    out["values"] = {name: {k: float(np.mean([v[name][k] for v in val_l])) for k in val_l[0][name]}
+                     for name in val_l[0]}
+    return out
+
+
+def value_stats(agent: Any, start: Mapping[str, Any], traj: Mapping[str, Any],
+                batch: Mapping[str, Any]) -> dict[str, dict[str, float]]:
+    """The explorer's and the achiever's value over imagined states (see the module docstring).
+
+    ``start`` (N, ...) posterior states, ``traj`` the explorer's rollout from
+    them; the achiever rolls out from the same starts towards goals taken from
+    other states of the batch, as in training.
+    """
+    import torch
+
+    from .achiever import observation_reward
+
+    n = start["deter"].shape[0]
+    perm = torch.randperm(n, generator=torch.Generator().manual_seed(0))
+    embed = agent.wm.embed({k: batch[k] for k in agent.obs_keys}).reshape(n, -1)
+    goal = embed[perm].detach()  # (N, E)
+    target = agent.wm.target(batch).reshape(n, -1)[perm]  # (N, D): the goals' decoder targets
+    with torch.no_grad():
+        ach = agent.achiever.imagine(agent.wm.rssm, start, goal)
+    out = {}
+    for name, ac, feats, g in (("explorer", agent.explorer, traj["feat"], None), ("achiever", agent.achiever,
+                                                                               ach["feat"], goal)):
+        with torch.no_grad():
+            value = ac.value(ac._inp(feats, g)).squeeze(-1)  # (H + 1, N)
+        last = feats[-1].detach().clone().requires_grad_(True)
+        (slope,) = torch.autograd.grad(ac.value(ac._inp(last, g)).sum(), last)  # (N, F)
+        out[name] = {"mean": float(value.mean()), "std_over_starts": float(value[0].std()),
+                     "slope": float(slope.norm(dim=-1).mean())}
+    feat = ach["feat"][1:].detach().clone().requires_grad_(True)
+    (slope,) = torch.autograd.grad(observation_reward(agent.wm.decoder(feat), target).sum(), feat)
+    out["achiever"]["reward_slope"] = float(slope.norm(dim=-1).mean())  # of one step's observation reward
     return out
 
 
@@ -198,10 +257,14 @@ def _table(res: dict[str, Any]) -> str:
         d = res["disagreement"]
         lines.append(f"  disagreement reward: p10 {d['p10']:.2f}, p50 {d['p50']:.2f}, p90 {d['p90']:.2f}; "
                      f"near relevant {d['near_relevant_mean']:.2f}, elsewhere {d['elsewhere_mean']:.2f}")
+    for name, v in res.get("values", {}).items():
+        extra = f", one step's reward slope {v['reward_slope']:.3f}" if "reward_slope" in v else ""
+        lines.append(f"  {name} value: mean {v['mean']:.1f}, std over starts {v['std_over_starts']:.2f}, "
+                     f"slope at the horizon {v['slope']:.3f}{extra}")
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
-    res = probe(args.run, args.windows, args.recent, args.seed)
+    res = probe(args.run, args.windows, args.recent, args.seed, args.checkpoint)
     print(json.dumps(res, indent=2) if args.json else _table(res))
     return 0

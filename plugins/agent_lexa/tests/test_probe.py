@@ -48,6 +48,22 @@ def test_probe_of_a_poel_run_reports_heads_imagination_and_disagreement(poel_run
     assert all(0.0 <= imagined[f"near_t{t}"] <= 1.0 for t in (0, 5))
     d = res["disagreement"]
     assert d["p10"] <= d["p50"] <= d["p90"]
+    for name in ("explorer", "achiever"):
+        v = res["values"][name]
+        assert np.isfinite(v["mean"]) and v["std_over_starts"] >= 0 and v["slope"] >= 0
+    assert res["values"]["achiever"]["reward_slope"] > 0  # the observation reward varies along the features
+
+
+def test_probe_reads_an_earlier_checkpoint_and_refuses_a_wrong_one(poel_run, tmp_path):
+    first = sorted((poel_run / "checkpoints").glob("ckpt_*"))[0]
+    out = subprocess.run([*POEL, "probe", str(poel_run), "--windows", "32", "--checkpoint", str(first), "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["checkpoint"] == first.name and res["step"] == int(first.name.split("_")[1])
+    bad = subprocess.run([*POEL, "probe", str(poel_run), "--checkpoint", str(tmp_path)], capture_output=True,
+                         text=True, timeout=120)
+    assert bad.returncode == 2 and "is not a checkpoint directory" in bad.stderr, bad.stderr
 
 
 def test_probe_refuses_a_directory_without_a_run(tmp_path):

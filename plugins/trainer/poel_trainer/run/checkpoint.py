@@ -100,8 +100,13 @@ def list_checkpoints(root: Path) -> list[Path]:
     return sorted(p for p in root.iterdir() if p.is_dir() and p.name.startswith(PREFIX))
 
 
-def save(root: Path, step: int, state: Mapping[str, Any], keep: int = 2) -> Path:
-    """Write ``state`` as ``root/ckpt_<step>`` atomically; keep the newest ``keep`` checkpoints."""
+def save(root: Path, step: int, state: Mapping[str, Any], keep: int = 2, keep_every: int = 0) -> Path:
+    """Write ``state`` as ``root/ckpt_<step>`` atomically; keep the newest ``keep`` checkpoints.
+
+    ``keep_every`` > 0 also keeps every checkpoint whose step is a multiple of
+    it (``run.keep_every``), so a run's agent can be measured at several points
+    of its training afterwards (``poel probe --checkpoint``, ``poel eval``).
+    """
     root.mkdir(parents=True, exist_ok=True)
     for stale in root.glob(".tmp_*"):  # left by a process killed mid-write
         shutil.rmtree(stale, ignore_errors=True)
@@ -130,6 +135,8 @@ def save(root: Path, step: int, state: Mapping[str, Any], keep: int = 2) -> Path
     os.rename(tmp, final)
     _fsync_dir(root)
     for old in list_checkpoints(root)[:-keep] if keep > 0 else []:
+        if keep_every > 0 and int(old.name[len(PREFIX):]) % keep_every == 0:
+            continue
         shutil.rmtree(old, ignore_errors=True)
     return final
 

@@ -28,7 +28,7 @@ _BASE: dict[str, dict[str, Any]] = {
         "env": {"obs_mode": "state", "episode_length": 20, "action_repeat": 1, "init": "home"},
         "run": {"steps": 60, "prefill": 40, "pretrain": 2, "train_every": 10, "eval_every": 0, "eval_episodes": 1,
                 "eval_goals": [], "checkpoint_every": 40, "log_every": 20,
-                "keep_checkpoints": 2, "time_limit": 0},
+                "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
         "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
     },
     # cpu: one 32 x 24 update every 10 env steps: LEXA's replay ratio (replayed steps per env step) with
@@ -43,14 +43,14 @@ _BASE: dict[str, dict[str, Any]] = {
         "env": {"obs_mode": "state", "episode_length": 50, "action_repeat": 1, "init": "home"},
         "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 10, "eval_every": 10_000,
                 "eval_episodes": 3, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
-                "keep_checkpoints": 2, "time_limit": 0},
+                "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
         "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},
         "run": {"steps": 1_000_000, "prefill": 2500, "pretrain": 100, "train_every": 5, "eval_every": 50_000,
                 "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 10_000, "log_every": 1000,
-                "keep_checkpoints": 2, "time_limit": 0},
+                "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
         "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 45, "length": 50},
     },
 }
@@ -106,7 +106,7 @@ def validate(cfg: Mapping[str, Any]) -> None:
     for key in ("steps", "train_every", "checkpoint_every", "log_every", "eval_episodes", "keep_checkpoints"):
         if run[key] <= 0:
             raise ConfigError(f"run.{key} must be positive, got {run[key]}", f"set run.{key}=<a positive number>")
-    for key in ("prefill", "pretrain", "eval_every", "time_limit"):
+    for key in ("prefill", "pretrain", "eval_every", "time_limit", "keep_every"):
         if run[key] < 0:
             raise ConfigError(f"run.{key} must not be negative, got {run[key]}", f"set run.{key}=0 or more")
     if replay["batch"] < 1:

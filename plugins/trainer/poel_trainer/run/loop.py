@@ -279,7 +279,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         counters["wall"] = wall0 + time.time() - t_start
         state = {"agent": agent.state_dict(), "replay": replay.state(), "rng": rng.bit_generator.state,
                  "counters": dict(counters)}
-        path = checkpoint.save(rd.checkpoints, step, state, keep=run_cfg["keep_checkpoints"])
+        path = checkpoint.save(rd.checkpoints, step, state, keep=run_cfg["keep_checkpoints"],
+                               keep_every=int(run_cfg.get("keep_every", 0)))
         keep: set[int] = set()
         for p in checkpoint.list_checkpoints(rd.checkpoints):
             try:
