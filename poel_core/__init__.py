@@ -1,7 +1,6 @@
 """POEL kernel: hook specs, plugin registry, records, backend protocols, options, the CLI skeleton and the kit.
 
-No task and no trainer: the tabletop (``poel-task-tabletop``) and the trainer
-(``poel-trainer``) are plugins like every backend, and import what they need from here.
+No task and no trainer: the tabletop and the trainer are plugins like every backend.
 """
 
 from __future__ import annotations

@@ -1,9 +1,7 @@
 """What an agent plugin offers to the run loop (a structural protocol): actions, and updates from replay.
 
-``factory(spec=EnvSpec, config=dict, device=str, seed=int)``; the record's
-``presets`` are complete run configs, and a method reaches the agent as a
-:class:`MethodChoice` through the record's ``method(config, choice)``: the
-agent builds its own config from it, nobody else edits it.
+``factory(spec=EnvSpec, config=dict, device=str, seed=int)``; a method reaches the agent as a
+:class:`MethodChoice` through its record's ``method(config, choice)``: nobody else edits its config.
 """
 
 from __future__ import annotations

@@ -1,7 +1,4 @@
-"""Config overrides: dotted ``key=value`` items, type-checked against a preset.
-
-An unknown key is an error naming the closest one: a typo ignored would run an experiment with defaults.
-"""
+"""Dotted ``key=value`` config overrides, type-checked; an unknown key is an error (a typo must not run defaults)."""
 
 from __future__ import annotations
 

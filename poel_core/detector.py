@@ -1,12 +1,9 @@
-"""What an object detector offers: ``factory(**options)`` (``--set detector.<name>=VALUE``) and these conventions.
+"""What an object detector offers (``factory(**options)``), and the conventions a detection meets.
 
-* ``label`` is the scene object's name (``scene.objects[i].name``, e.g.
-  ``blue_cube``) when the detector knows it, else ``<colour>_<kind>``;
-* ``box`` is (x0, y0, x1, y1) in pixels of the frame it was given (x right,
-  y down); ``score`` in [0, 1];
-* ``position`` is the object's centre in world coordinates (metres, z up,
-  the simulator's frame), lifted with ``frame.depth`` and ``frame.camera``,
-  or None when it could not be lifted (announce ``"3d"`` when it always is).
+* ``label``: the scene object's name (``scene.objects[i].name``) when the detector knows it, else ``<colour>_<kind>``;
+* ``box``: (x0, y0, x1, y1) in pixels of the frame it was given (x right, y down); ``score`` in [0, 1];
+* ``position``: the centre in world coordinates (m, the simulator's frame), lifted with ``frame.depth`` and
+  ``frame.camera``, or None when it could not be (announce ``"3d"`` when it always is).
 """
 
 from __future__ import annotations

@@ -42,7 +42,5 @@ class MissingDependencyError(PoelError, ImportError):
 
 def missing_dependency(package: str, plugin: str, exc: BaseException) -> MissingDependencyError:
     """Turn an ImportError inside a backend factory into an install hint."""
-    return MissingDependencyError(
-        f"the {plugin} plugin needs '{package}', which failed to import: {exc}",
-        f"install it with: pip install {package}",
-    )
+    return MissingDependencyError(f"the {plugin} plugin needs '{package}', which failed to import: {exc}",
+                                  f"install it with: pip install {package}")

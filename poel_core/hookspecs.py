@@ -53,11 +53,7 @@ def poel_rewards() -> Iterable[RewardBackend]:
 
 @hookspec
 def poel_agents() -> Iterable[AgentBackend]:
-    """Learning agents: ``factory(spec, config, device, seed)`` -> a :class:`poel_core.agent.Agent`.
-
-    The record declares ``presets``, shipped agent files (``trained``) and
-    ``method``: how the agent builds its config from a ``MethodChoice``.
-    """
+    """Learning agents: ``factory(spec, config, device, seed)`` -> a :class:`poel_core.agent.Agent` (its record)."""
 
 
 @hookspec
@@ -72,10 +68,9 @@ def poel_tasks() -> Iterable[TaskBackend]:
 
 @hookspec
 def poel_commands(register: Callable[..., None]) -> None:
-    """Add subcommands: ``register(name, help, configure(parser), run(args) -> int)``.
+    """Add subcommands: ``register(name, help, configure(parser), run(args) -> int)``; ``goals render`` joins a group.
 
-    A name of two words (``goals render``) joins a group; a plugin that fails
-    here is listed by ``poel plugins`` and the rest of the CLI keeps working.
+    A plugin that fails here is listed by ``poel plugins``; the rest of the CLI keeps working.
     """
 
 
@@ -84,10 +79,7 @@ def poel_commands(register: Callable[..., None]) -> None:
 
 @hookspec
 def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: bool) -> None:
-    """Once per call of the run loop, when the run directory exists and a resumed run's state is restored.
-
-    ``rundir`` has ``path`` and ``write_json(name, data)``; ``step`` is the env
-    step the loop continues from (0 for a new run). Example::
+    """Once per call of the loop, a resumed run's state restored; ``step``: where it continues (0: new). Example::
 
         @hookimpl
         def poel_run_start(rundir, step):
@@ -99,10 +91,8 @@ def poel_run_start(rundir: Any, config: Mapping[str, Any], step: int, resumed: b
 def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | None:
     """Extra replay fields for one env step, or None.
 
-    Called after every reset (``info["t"] == 0``) and agent step with the env's
-    ``info`` (``ee_position`` (3,), ``object_positions`` {name: (3,)},
-    ``labels``, ``state``, ``t``) and the episode's ``plan`` (``plan.mode``).
-    A field keeps one shape at every step; all implementations' are merged. Example::
+    After every reset (``info["t"] == 0``) and agent step, with the env's ``info`` (``ee_position`` (3,),
+    ``object_positions`` {name: (3,)}, ``labels``, ``state``, ``t``) and the ``plan``; one shape every step. Example::
 
         @hookimpl
         def poel_step_fields(info):
@@ -112,10 +102,7 @@ def poel_step_fields(info: Mapping[str, Any], plan: Any) -> Mapping[str, Any] | 
 
 @hookspec
 def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, float] | None:
-    """Numbers to log at the end of an episode, or None.
-
-    ``summary``: the loop's own numbers (``episode/length``, ``episode/mode_<mode>``
-    ...); the returned ones are logged with them. Example::
+    """Numbers to log at an episode's end with the loop's own ``summary`` (``episode/length`` ...), or None. Example::
 
         @hookimpl
         def poel_episode_end(summary):
@@ -125,9 +112,8 @@ def poel_episode_end(summary: Mapping[str, float], step: int) -> Mapping[str, fl
 
 @hookspec
 def poel_run_end(rundir: Any, step: int, result: Mapping[str, Any] | None) -> None:
-    """When the loop returns (its steps reached, or ``run.time_limit``): after the final checkpoint.
-
-    ``result``: the final evaluation or None; not called when the loop stops with an error. Example::
+    """After the final checkpoint (steps or ``run.time_limit`` reached; not after an error), with the final
+    evaluation or None. Example::
 
         @hookimpl
         def poel_run_end(rundir, result):

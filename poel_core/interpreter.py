@@ -28,19 +28,11 @@ class Interpreter(Protocol):
 
 def validate(result: Interpretation, objects: Sequence[SceneObject]) -> list[str]:
     """Problems with an interpreter's answer (empty list when it is well formed)."""
-    problems = []
-    valid = {o.name for o in objects}
-    stray = [n for n in result.relevant if n not in valid]
-    if stray:
-        problems.append(f"names objects not in the scene: {stray}")
-    if len(set(result.relevant)) != len(result.relevant):
-        problems.append("names an object twice")
-    if result.matched and not result.relevant:
-        problems.append("matched=True with no relevant objects")
-    if not result.matched and result.relevant:
-        problems.append("matched=False but relevant objects given")
-    if not result.rationale.strip():
-        problems.append("empty rationale")
-    if not result.interpreter:
-        problems.append("does not say which interpreter answered")
-    return problems
+    stray = [n for n in result.relevant if n not in {o.name for o in objects}]
+    rules = [(bool(stray), f"names objects not in the scene: {stray}"),  # (broken, what is wrong)
+             (len(set(result.relevant)) != len(result.relevant), "names an object twice"),
+             (result.matched and not result.relevant, "matched=True with no relevant objects"),
+             (not result.matched and bool(result.relevant), "matched=False but relevant objects given"),
+             (not result.rationale.strip(), "empty rationale"),
+             (not result.interpreter, "does not say which interpreter answered")]
+    return [problem for broken, problem in rules if broken]

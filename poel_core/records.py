@@ -96,28 +96,24 @@ class Backend:
         return next((o for o in self.options if o.name == name), None)
 
 
-@dataclass(frozen=True)
 class SimulatorBackend(Backend):
     """A physics simulator that builds the core's scene (see ``poel_core.simulator``)."""
 
     kind: ClassVar[str] = "simulator"
 
 
-@dataclass(frozen=True)
 class DetectorBackend(Backend):
     """An object detector: frame (+ depth and camera) -> list of :class:`Detection`."""
 
     kind: ClassVar[str] = "detector"
 
 
-@dataclass(frozen=True)
 class InterpreterBackend(Backend):
     """A purpose interpreter: purpose + objects (+ image) -> :class:`Interpretation`."""
 
     kind: ClassVar[str] = "interpreter"
 
 
-@dataclass(frozen=True)
 class RewardBackend(Backend):
     """An intrinsic-reward term of the explorer."""
 
@@ -139,14 +135,12 @@ class AgentBackend(Backend):
     method: Callable[..., Any] | None = None
 
 
-@dataclass(frozen=True)
 class SpeechBackend(Backend):
     """A speech-to-text engine: audio -> purpose text."""
 
     kind: ClassVar[str] = "speech"
 
 
-@dataclass(frozen=True)
 class TaskBackend(Backend):
     """A task: the scene simulators build, its evaluation goals and its environment (see ``poel_core.task``)."""
 
@@ -244,10 +238,7 @@ class Interpretation(Record):
 
 @dataclass(frozen=True)
 class CameraParams(Record):
-    """Pinhole camera: intrinsics ``K`` (3x3, pixels) and ``world_to_camera`` (4x4).
-
-    Camera frame convention (OpenCV): x right, y down, z forward.
-    """
+    """Pinhole camera: intrinsics ``K`` (3x3, pixels), ``world_to_camera`` (4x4); OpenCV frame (x right, y down)."""
 
     width: int
     height: int
@@ -271,10 +262,7 @@ class CameraParams(Record):
 
 @dataclass
 class Frame:
-    """A rendered frame (see :mod:`poel_core.simulator`, Rendering): ``seg_ids`` maps segmentation ids to names.
-
-    rgb (H, W, 3) uint8; depth (H, W) float32 metres; segmentation (H, W) int32, -1 for background.
-    """
+    """A rendered frame (shapes and ids: :mod:`poel_core.simulator`, Rendering); ``seg_ids``: id -> object name."""
 
     rgb: np.ndarray
     camera: CameraParams

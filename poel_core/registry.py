@@ -1,10 +1,9 @@
 """Plugin loading and backend lookup.
 
-A plugin that fails to import, misspells a hook, raises from one, returns the
-wrong type or takes a taken name is recorded as a :class:`PluginFailure` and
-skipped. Names are first come, first served: :data:`BUILTIN_DISTRIBUTIONS`
-first, then by entry-point name. ``POEL_PLUGINS=a,b`` loads only these,
-``POEL_DISABLE_PLUGINS=a,b`` never these, ``POEL_STRICT_PLUGINS=1`` re-raises.
+A plugin that fails to import, misspells a hook, raises from one, returns the wrong type or takes a taken
+name is recorded as a :class:`PluginFailure` and skipped. Names are first come, first served (the shipped
+plugins first). ``POEL_PLUGINS=a,b`` loads only these, ``POEL_DISABLE_PLUGINS=a,b`` never these,
+``POEL_STRICT_PLUGINS=1`` re-raises.
 """
 
 from __future__ import annotations

@@ -26,12 +26,8 @@ from typing import Any, Protocol, runtime_checkable
 
 @dataclass
 class RewardContext:
-    """What a term may read besides the batch.
-
-    ``relevant``: the purpose-relevant object names (empty for LEXA);
-    ``object_names``: the order of the ``object_positions`` axis;
-    ``initial_heights``: at the episode start; ``extra``: anything a later stage adds.
-    """
+    """What a term may read besides the batch: the purpose-relevant names (empty for LEXA), the order of the
+    ``object_positions`` axis, heights at the episode start, and ``extra`` (anything a later stage adds)."""
 
     relevant: Sequence[str] = ()
     object_names: Sequence[str] = ()

@@ -1,8 +1,8 @@
 """What a simulator backend must offer (a structural protocol), and the conventions it must meet.
 
-Goals, success tests and labels are computed from :class:`SimState`, so they
-mean the same on every backend only if every backend meets these (the kit
-checks them; the cross-backend checks compare a backend with PyBullet):
+Goals, success tests and labels are computed from :class:`SimState`, so they mean the same on every backend
+only if every backend meets these (the kit checks them; the cross-backend checks compare with PyBullet).
+Capabilities announce the optional parts: ``depth``, ``segmentation``, ``set_state``.
 
 Scene
     ``factory(scene=SCENE, **options)`` builds exactly that scene (the
@@ -37,8 +37,6 @@ Rendering
     ``Frame.camera`` is a :class:`~poel_core.records.CameraParams` (OpenCV: x
     right, y down, z forward) whose projection of an object's centre falls
     on its mask.
-
-Capabilities announce the optional parts: ``depth``, ``segmentation``, ``set_state``.
 """
 
 from __future__ import annotations

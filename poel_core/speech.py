@@ -21,10 +21,9 @@ PURPOSE_PRONOUNS = ("it", "them")
 
 @runtime_checkable
 class SpeechToText(Protocol):
-    """Audio (a WAV/FLAC/AIFF path) -> a :class:`Purpose`; ``vocabulary`` lists scene words to favour.
+    """Audio (a WAV/FLAC/AIFF path) -> a :class:`Purpose` (``source="speech"``, ``confidence`` in [0, 1] or None).
 
-    The result has ``source="speech"`` and ``confidence`` in [0, 1] or None;
-    an utterance not understood is an error, not an empty text.
+    ``vocabulary`` lists scene words to favour; an utterance not understood is an error, not an empty text.
     """
 
     name: str

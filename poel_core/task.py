@@ -26,9 +26,7 @@ class Task(Protocol):
     name: str
     scene: Any  # what a simulator's factory receives as ``scene=``; ``scene.objects`` are the detectable objects
     categories: tuple[str, ...]  # every goal category, in report order (a goal's ``category``)
-    #: the purpose labels over batches: ``proximity(ee (..., 3), objects (..., K, 3))`` and
-    #: ``lifting(objects (..., K, 3), initial_heights (..., K))``, each -> (..., K) bool
-    labels: Any
+    labels: Any  # proximity(ee (..., 3), objects (..., K, 3)), lifting(objects, initial_heights): (..., K) bool
 
     def goals(self, scene: Any = None) -> Sequence[Any]:
         """The evaluation goals on ``scene`` (None: ``self.scene``), in a fixed order."""

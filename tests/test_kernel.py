@@ -16,9 +16,9 @@ from pathlib import Path
 KERNEL = Path(__file__).resolve().parents[1] / "poel_core"
 HEAVY = ("torch", "pybullet", "mujoco", "matplotlib")
 PLUGIN_PACKAGES = ("poel_task_tabletop", "poel_trainer")
-#: ``find poel_core -name '*.py' | xargs wc -l``, docstrings, comments and blank lines included: about 2,200
+#: ``find poel_core -name '*.py' | xargs wc -l``, docstrings, comments and blank lines included: about 2,100
 #: (2,841 before the purpose command and pipeline moved to the trainer); the kernel grew past 9,000 once
-MAX_LINES = 2200
+MAX_LINES = 2100
 
 
 def kernel_modules() -> list[str]:

@@ -15,12 +15,6 @@ from ..registry import Command, get_registry
 from ..task import DEFAULT_TASK, get_task
 from . import output
 
-GROUP_HELP = {
-    "goals": "the 24 evaluation goals: list, render, verify",
-    "bench": "benchmarks that print numbers (JSON with --json)",
-    "detector": "detector datasets, training and evaluation",
-}
-
 
 def commands() -> list[Command]:
     return [

@@ -1,9 +1,7 @@
 """Entry point of ``poel``: parse, dispatch, and turn user errors into one line + exit 2.
 
-Commands are one word or two (``goals render``: a group several plugins add
-to); a plugin command whose set-up raises is dropped with its plugin. Exit
-codes: 0 done; 2 a problem the user can fix; 130 interrupted; 141 stdout was
-closed before the output was written (the run's files are written all the same).
+A plugin command whose set-up raises is dropped with its plugin. Exit codes: 0 done; 2 a problem the user
+can fix; 130 interrupted; 141 stdout was closed before the output was written (files are written all the same).
 """
 
 from __future__ import annotations
@@ -32,6 +30,8 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show full tracebacks")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     groups: dict[str, argparse._SubParsersAction] = {}
+    leaves = {g: sorted(c.name.split(maxsplit=1)[1] for c in commands if c.name.startswith(g + " "))
+              for g in {c.name.split()[0] for c in commands}}  # group -> its subcommands, for the group's help
     for cmd in sorted(commands, key=lambda c: c.name):
         words = cmd.name.split()
         if len(words) == 1:
@@ -39,7 +39,7 @@ def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
         else:
             group, leaf = words[0], " ".join(words[1:])
             if group not in groups:
-                gp = sub.add_parser(group, help=builtin.GROUP_HELP.get(group, f"{group} commands"))
+                gp = sub.add_parser(group, help=f"{group} commands: {', '.join(leaves[group])}")
                 groups[group] = gp.add_subparsers(dest="subcommand", metavar="SUBCOMMAND", parser_class=_Parser)
                 gp.set_defaults(_group_parser=gp)
             p = groups[group].add_parser(leaf, help=cmd.help, description=cmd.help)

@@ -25,13 +25,13 @@ REFERENCE_OBJECTS = (
     SceneObject("left_box", "brown", "box", (0.16, 0.16, 0.05)),
     SceneObject("right_box", "grey", "box", (0.16, 0.16, 0.05)),
 )
-PURPOSES = (
-    "learn to manipulate blue objects",
-    "Learn to lift the RED cube!",
-    "play with everything except the green one",
-    "push the blocks into the containers",
-    "learn to juggle flaming torches",
-)
+#: The paper's purposes with the objects each is about (checked for ``exact`` interpreters).
+EXACT_PURPOSES: dict[str, tuple[str, ...]] = {
+    "learn to manipulate blue objects": ("blue_cube",),
+    "Learn to lift the RED cube!": ("red_cube",),
+    "play with everything except the green one": ("red_cube", "blue_cube", "left_box", "right_box"),
+}
+PURPOSES = (*EXACT_PURPOSES, "push the blocks into the containers", "learn to juggle flaming torches")
 #: Purposes about several objects, or about all but some, with the set of objects each is about.
 MULTI_OBJECT_PURPOSES: dict[str, tuple[str, ...]] = {
     "learn to stack the green cube on the blue one": ("green_cube", "blue_cube"),
@@ -67,13 +67,7 @@ def check_interpreter(interpreter: Any, capabilities: Collection[str] = ()) -> N
 
 def check_interpreter_exact(interpreter: Any) -> None:
     """The paper's purposes and the multi-object ones, answered exactly (for interpreters that claim ``exact``)."""
-    expect = {
-        "learn to manipulate blue objects": ("blue_cube",),
-        "Learn to lift the RED cube!": ("red_cube",),
-        "play with everything except the green one": ("red_cube", "blue_cube", "left_box", "right_box"),
-        **MULTI_OBJECT_PURPOSES,  # several objects, or all but some, as exact sets
-    }
-    for purpose, names in expect.items():
+    for purpose, names in {**EXACT_PURPOSES, **MULTI_OBJECT_PURPOSES}.items():
         got = interpreter_answers(interpreter, purpose)
         assert got.matched and set(got.relevant) == set(names), f"{purpose!r}: expected {names}, got {got.relevant}"
     none = interpreter_answers(interpreter, "learn to juggle flaming torches")
@@ -110,8 +104,7 @@ def check_render(sim: Any, capabilities: Collection[str] = ()) -> None:
     frame = sim.render(depth="depth" in capabilities, segmentation="segmentation" in capabilities)
     assert isinstance(frame, Frame), "render() must return a Frame"
     assert frame.rgb.shape == (cam.height, cam.width, 3) and frame.rgb.dtype == np.uint8, (
-        f"rgb must be ({cam.height}, {cam.width}, 3) uint8, got {frame.rgb.shape} {frame.rgb.dtype}"
-    )
+        f"rgb must be ({cam.height}, {cam.width}, 3) uint8, got {frame.rgb.shape} {frame.rgb.dtype}")
     assert frame.rgb.std() > 5, "the rendered image is blank"
     if "depth" in capabilities:
         assert frame.depth is not None and frame.depth.shape == (cam.height, cam.width)
@@ -124,8 +117,7 @@ def check_render(sim: Any, capabilities: Collection[str] = ()) -> None:
             ys, xs = np.nonzero(frame.mask(cube.name))
             assert abs(xs.mean() - uv[0]) < 3 and abs(ys.mean() - uv[1]) < 3, (
                 f"{cube.name}: segmentation centroid ({xs.mean():.1f}, {ys.mean():.1f}) "
-                f"disagrees with the camera projection ({uv[0]:.1f}, {uv[1]:.1f})"
-            )
+                f"disagrees with the camera projection ({uv[0]:.1f}, {uv[1]:.1f})")
 
 
 def check_control_moves_arm(sim: Any) -> None:
@@ -186,11 +178,8 @@ def reward_context() -> RewardContext:
 
 
 def reward_batch(lead: tuple[int, ...] = (8,), seed: int = 0) -> dict[str, np.ndarray]:
-    """A batch with leading shape ``lead``: world-model fields and the replay's ground truth.
-
-    features (..., 16), stoch (..., 8), action (..., 5), ee_position (..., 3),
-    object_positions (..., 3, 3), initial_heights (..., 3), initial_positions (..., 3, 3), is_first (...).
-    """
+    """A batch with leading shape ``lead``: world-model fields (features 16, stoch 8, action 5) and the replay's
+    ground truth (ee_position 3, object_positions (3, 3), initial_heights 3, initial_positions, is_first)."""
     rng = np.random.default_rng(seed)
     cubes = np.array(list(REFERENCE_CUBES.values()))  # (3, 3)
     objects = np.broadcast_to(cubes, (*lead, 3, 3)) + rng.normal(0, 0.01, (*lead, 3, 3))
