@@ -53,10 +53,10 @@ def test_only_the_completion_record_makes_a_run_complete(tmp_path, monkeypatch):
     save = checkpoint.save
 
     def killed_at(final: int):
-        def save_or_die(root, step, state, keep=2):
+        def save_or_die(root, step, state, keep=2, keep_every=0):
             if step == final:
                 raise KeyboardInterrupt  # as a kill between the final evaluation and the final checkpoint
-            return save(root, step, state, keep)
+            return save(root, step, state, keep, keep_every)
         return save_or_die
 
     monkeypatch.setattr(checkpoint, "save", killed_at(60))
