@@ -71,6 +71,8 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--diagnostics", action="store_true",
                    help="with --export: as each run finishes, also write its diagnose.json, probe.json and "
                    "eval-start-<cube>.json (3 episodes per goal from near each cube) into its export")
+    p.add_argument("--last", type=int, default=1, metavar="K",
+                   help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
@@ -123,12 +125,12 @@ def _experiment(args: argparse.Namespace) -> int:
                for run, row in zip(runs, status, strict=True) if row["status"] != "failed"]
     out_dir = Path(args.export) if args.export is not None else Path(root)
     groups = collect(results)
-    rows = results_table(groups)
+    rows = results_table(groups, args.last)
     files = write_tables(rows, out_dir / "results")
     figs = [figure2(groups, out_dir / "figure2.png"), focus_plot(groups, out_dir / "focus.png")]
     diffs = []
     if any(group[0]["method"] == "lexa" for group in groups.values()) and len(groups) > 1:
-        diffs = compare(groups, "lexa")
+        diffs = compare(groups, "lexa", last=args.last)
         files += write_compare(diffs, out_dir / "results_vs_lexa")
     failed = [s for s in status if s["status"] == "failed"]
     if args.json:
@@ -167,6 +169,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--compare", default=None, metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
+    p.add_argument("--last", type=int, default=1, metavar="K",
+                   help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
 
 
 def _plot(args: argparse.Namespace) -> int:
@@ -175,11 +179,11 @@ def _plot(args: argparse.Namespace) -> int:
     from ..experiment.results import collect, results_table, table_markdown, write_tables
 
     groups = collect(args.runs)
-    diffs = compare(groups, args.compare) if args.compare else None  # a bad baseline fails before any file
+    diffs = compare(groups, args.compare, last=args.last) if args.compare else None  # a bad baseline fails first
     out = [figure2(groups, args.output)]
     if args.focus:
         out.append(focus_plot(groups, args.focus))
-    rows = results_table(groups)
+    rows = results_table(groups, args.last)
     if args.table:
         out += write_tables(rows, args.table)
     print(table_markdown(rows))

@@ -27,6 +27,8 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
+from .results import final_success
+
 #: The goal categories that belong to one cube (posture belongs to none).
 PURPOSE_CATEGORIES = ("reaching", "pushing", "pick_place")
 
@@ -53,9 +55,10 @@ def goal_colours(groups: dict[str, list[dict[str, Any]]]) -> list[str]:
     return sorted(found)
 
 
-def final_values(runs: Sequence[dict[str, Any]], group: str) -> list[float]:
-    """Final success in ``group`` of every run that evaluated it (one value per seed)."""
-    return [float(r["curve"][-1][1][group]) for r in runs if r["curve"] and group in r["curve"][-1][1]]
+def final_values(runs: Sequence[dict[str, Any]], group: str, last: int = 1) -> list[float]:
+    """Final success in ``group`` of every run that evaluated it (one value per seed; see ``final_success``)."""
+    finals = [final_success(r, last) for r in runs if r["curve"]]
+    return [f[group] for f in finals if group in f]
 
 
 def bootstrap_difference(a: Sequence[float], b: Sequence[float], resamples: int = RESAMPLES,
@@ -87,8 +90,11 @@ def _baseline_label(groups: dict[str, list[dict[str, Any]]], baseline: str) -> s
 
 
 def compare(groups: dict[str, list[dict[str, Any]]], baseline: str = "lexa", resamples: int = RESAMPLES,
-            seed: int = RNG_SEED) -> list[dict[str, Any]]:
-    """One row per (method, purpose group): the difference to ``baseline`` in final success, with its CI."""
+            seed: int = RNG_SEED, last: int = 1) -> list[dict[str, Any]]:
+    """One row per (method, purpose group): the difference to ``baseline`` in final success, with its CI.
+
+    ``last``: a run's final success is the mean of its last ``last`` evaluations.
+    """
     base = _baseline_label(groups, baseline)
     shared = purpose_colours([r for runs in groups.values() for r in runs]) or goal_colours(groups)
     rows = []
@@ -99,7 +105,7 @@ def compare(groups: dict[str, list[dict[str, Any]]], baseline: str = "lexa", res
         for colour in own or shared:
             for category in PURPOSE_CATEGORIES:
                 group = f"{category}/{colour}"
-                a, b = final_values(runs, group), final_values(groups[base], group)
+                a, b = final_values(runs, group, last), final_values(groups[base], group, last)
                 if not a or not b:
                     continue
                 diff, low, high = bootstrap_difference(a, b, resamples, seed)
@@ -108,7 +114,7 @@ def compare(groups: dict[str, list[dict[str, Any]]], baseline: str = "lexa", res
                              "seeds": len(a), "baseline_seeds": len(b), "mean": float(np.mean(a)),
                              "baseline_mean": float(np.mean(b)), "difference": diff, "ci_low": low,
                              "ci_high": high, "excludes_zero": (low > 0 or high < 0) if enough else None,
-                             "resamples": resamples, "rng_seed": seed})
+                             "resamples": resamples, "rng_seed": seed, "last": last})
     return rows
 
 
@@ -126,8 +132,10 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
             r["method"], r["group"], str(r["seeds"]), f"{r['mean']:.2f}", str(r["baseline_seeds"]),
             f"{r['baseline_mean']:.2f}", f"{r['difference']:+.2f}", f"[{r['ci_low']:+.2f}, {r['ci_high']:+.2f}]",
             excl]) + " |")
-    note = (f"Final success (mean over goals of each goal's mean over its evaluation episodes); 95% percentile "
-            f"bootstrap over seeds, each method's seeds resampled independently, {rows[0]['resamples']} "
+    last = rows[0].get("last", 1)
+    which = "final evaluation" if last == 1 else f"mean of the last {last} evaluations"
+    note = (f"Final success ({which}; mean over goals of each goal's mean over its evaluation episodes); "
+            f"95% percentile bootstrap over seeds, each method's seeds resampled independently, {rows[0]['resamples']} "
             f"resamples, RNG seed {rows[0]['rng_seed']}. 'n < 2': a side with one seed has no spread to resample.")
     return "\n".join(lines) + "\n\n" + note
 

@@ -177,12 +177,32 @@ def mean_se(values: Sequence[float]) -> tuple[float, float]:
     return float(arr.mean()), se
 
 
-def results_table(groups: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
-    """Final success per goal group per method: rows of {method, seeds, group: (mean, se)}."""
+def final_success(run: dict[str, Any], last: int = 1) -> dict[str, float]:
+    """A run's final success per group: the mean of its last ``last`` evaluations (1: the final one alone).
+
+    Why more than one: every evaluation episode of a goal starts from the same
+    home pose with the achiever's mean action, so a goal's episodes within one
+    evaluation mostly agree and one evaluation is close to one coin flip per
+    goal; the next evaluation, 10,000 steps later, often flips it
+    (docs/results.md). Averaging the last few evaluations measures where
+    training ended rather than where its final checkpoint happened to land.
+    """
+    if last < 1:
+        raise PoelError(f"the final success averages at least 1 evaluation, got {last}", "use --last 1 or more")
+    points = [cats for _, cats in run["curve"][-last:]]
+    keys = set.intersection(*(set(c) for c in points)) if points else set()
+    return {k: float(np.mean([c[k] for c in points])) for k in points[-1] if k in keys} if points else {}
+
+
+def results_table(groups: dict[str, list[dict[str, Any]]], last: int = 1) -> list[dict[str, Any]]:
+    """Final success per goal group per method: rows of {method, seeds, group: (mean, se)}.
+
+    ``last``: each run's final success is the mean of its last ``last`` evaluations.
+    """
     rows = []
     for label, runs in groups.items():
-        finals = [r["curve"][-1][1] for r in runs if r["curve"]]
-        row: dict[str, Any] = {"method": label, "seeds": len(finals),
+        finals = [final_success(r, last) for r in runs if r["curve"]]
+        row: dict[str, Any] = {"method": label, "seeds": len(finals), "last": last,
                                "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0),
                                "episodes": min((r["eval_episodes"] for r in runs if r["curve"]), default=0)}
         for g in TABLE_GROUPS:
@@ -213,6 +233,10 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             cells += [_cell(r[c], digits) for c in cols]
             lines.append("| " + " | ".join(cells) + " |")
         out.append("\n".join(lines))
+    last = max((r.get("last", 1) for r in rows), default=1)
+    if last > 1:  # say what "final" means when it is not the final evaluation alone
+        out.insert(1, f"Success: each run's mean over its last {last} evaluations, then mean ± standard error "
+                      "over seeds.")
     return "\n\n".join(out)
 
 
