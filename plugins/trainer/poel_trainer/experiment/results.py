@@ -157,16 +157,80 @@ def load_run(path: str | Path) -> dict[str, Any]:
     return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,
             "focus": focus_from_rows(read(path / "metrics.jsonl")),
             "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
-            "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0}
+            "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0,
+            "config": meta["config"], "agent": meta.get("agent", "lexa")}
+
+
+#: Config keys that say how a run was kept, not what it learned: they never split a group.
+BOOKKEEPING = ("run.keep_every", "run.keep_checkpoints", "run.checkpoint_every", "run.log_every", "run.time_limit",
+               "run.steps", "agent.threads", "agent.fast", "agent.keep_freed_memory", "method.", "task")
+
+
+def flat_config(config: dict[str, Any], prefix: str = "") -> dict[str, str]:
+    """``{"agent.achiever.gamma": "0.95", ...}``: every leaf of a run's config as dotted key -> JSON text."""
+    out: dict[str, str] = {}
+    for key, value in config.items():
+        if isinstance(value, dict):
+            out |= flat_config(value, f"{prefix}{key}.")
+        else:
+            out[f"{prefix}{key}"] = json.dumps(value, sort_keys=True)
+    return out
+
+
+def _learning_keys(run: dict[str, Any]) -> dict[str, str]:
+    """A run's learning settings, a key its run.json lacks read as its preset's default.
+
+    A key absent from an older run.json means the behaviour it had when the
+    key did not exist, which is the preset default of the key (the rule
+    ``--resume`` follows). run.json does not name its preset, so the preset
+    is the agent's one that agrees with the most of its settings.
+    """
+    flat = flat_config(run["config"])
+    defaults = _closest_preset(run.get("agent", "lexa"), flat)
+    merged = defaults | flat
+    return {k: v for k, v in merged.items() if not k.startswith(BOOKKEEPING)}
+
+
+def _short(key: str) -> str:
+    """A config key as a label shows it: ``achiever.gamma``, ``purpose_proximity.soft``."""
+    return key.removeprefix("agent.").removeprefix("explorer.reward_options.")
+
+
+def _closest_preset(agent: str, flat: dict[str, str]) -> dict[str, str]:
+    from ..run.config import agent_presets
+
+    try:
+        presets = [flat_config(cfg) for cfg in agent_presets(agent).values()]
+    except PoelError:  # the agent is not installed here: no defaults to fill in
+        return {}
+    return max(presets, key=lambda p: sum(flat.get(k) == v for k, v in p.items()), default={})
 
 
 def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
-    """Runs grouped by label (one group = one method, its seeds)."""
+    """Runs grouped by label (one group = one method, its seeds).
+
+    Runs of one method trained with different settings are different
+    groups: their labels get the settings that differ, e.g. ``lexa
+    [achiever.gamma=0.95]`` beside ``lexa [achiever.gamma=0.99]``,
+    so a table never pools a changed configuration into the seeds of
+    another. Keys that only say how a run was kept (``BOOKKEEPING``) do not
+    count.
+    """
     groups: dict[str, list[dict[str, Any]]] = {}
     for p in paths:
         run = load_run(p)
         groups.setdefault(run["label"], []).append(run)
-    return groups
+    out: dict[str, list[dict[str, Any]]] = {}
+    for label, runs in groups.items():
+        configs = [_learning_keys(r) for r in runs] if len(runs) > 1 else [{}]
+        keys = sorted(set().union(*configs))
+        differ = [k for k in keys if len({c.get(k) for c in configs}) > 1]
+        for run, cfg in zip(runs, configs, strict=True):
+            if differ:
+                tag = ", ".join(f"{_short(k)}={cfg.get(k, '-')}" for k in differ)
+                run["label"] = f"{label} [{tag}]" if not label.endswith("]") else f"{label[:-1]}; {tag}]"
+            out.setdefault(run["label"], []).append(run)
+    return out
 
 
 def mean_se(values: Sequence[float]) -> tuple[float, float]:
