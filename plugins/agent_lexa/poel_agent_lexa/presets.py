@@ -41,7 +41,8 @@ PAPER_AGENT: dict[str, Any] = {
 }
 
 
-def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int, reward: str) -> dict[str, Any]:
+def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: int, reward: str,
+           gamma: float = 0.99) -> dict[str, Any]:
     """A state-mode model for 2 shared CPU cores: 2-layer MLPs of ``units``, fewer heads and starts.
 
     The cpu preset's achiever uses the observation reward: in ``state`` mode the decoded state is a
@@ -50,9 +51,15 @@ def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: 
     horizon away until the achiever already reaches nearby goals, which takes longer than an hour
     here; the embedding cosine is blind along the goal's direction and the achiever trained on it
     drifts (a 0.25 rad elbow offset on every goal after an hour, measured on the 1-hour run).
+
+    ``gamma``: the cpu preset discounts at 0.95, not LEXA's 0.99. Its episodes are 50 steps, and
+    with rewards of -2.5 to -6 per step the 0.99 fixed point of a value is -250 to -600: the
+    values stayed constant over states for 40,000 steps while their level crept there, then the
+    achiever's turned steep and every method's success collapsed at 50,000-70,000 steps (15 of
+    16 runs); at 0.95 none of four runs did (docs/results.md, "The shared collapse").
     """
     ac = {"norm": True, "actor_units": units, "actor_layers": 2, "value_units": units, "value_layers": 2,
-          "actor_lr": lr, "value_lr": lr}
+          "actor_lr": lr, "value_lr": lr, "gamma": gamma}
     return {
         "precision": "fp32",  # small MLPs on states: bf16 would add rounding and save little
         "threads": threads,  # one thread: a loaded 2-core machine loses more to thread contention than it gains
@@ -72,6 +79,7 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="observation"))),
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="observation",
+                                                    gamma=0.95))),
     "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0, reward="temporal"))),
 }

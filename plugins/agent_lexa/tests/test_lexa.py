@@ -142,6 +142,9 @@ def test_presets_are_data_with_the_lexa_numbers():
     assert (ach["horizon"], ach["gamma"], ach["lambda"], ach["actor_lr"]) == (15, 0.99, 0.95, 8e-5)
     assert ach["distance"]["negatives"] == 0.1 and paper["replay"]["batch"] == 45
     assert paper["env"]["obs_mode"] == "pixels" and resolve_config("lexa", "cpu")["env"]["obs_mode"] == "state"
+    cpu = resolve_config("lexa", "cpu")["agent"]
+    assert (cpu["explorer"]["gamma"], cpu["achiever"]["gamma"]) == (0.95, 0.95)  # 50-step episodes (presets.py)
+    assert resolve_config("lexa", "smoke")["agent"]["achiever"]["gamma"] == 0.99
 
 
 @pytest.mark.parametrize("sim", ["pybullet", "mujoco"])
