@@ -32,11 +32,11 @@ def _run(path, seed, overrides=(), drop=()):
 
 def test_changed_settings_split_the_group_and_bookkeeping_does_not(tmp_path):
     runs = [_run(tmp_path / "a0", 0), _run(tmp_path / "a1", 1, ["run.keep_every=10000", "agent.threads=2"]),
-            _run(tmp_path / "b0", 0, ["agent.achiever.gamma=0.95"]),
+            _run(tmp_path / "b0", 0, ["agent.achiever.gamma=0.9"]),
             _run(tmp_path / "old", 2, drop=["agent.explorer.reward_scale"])]  # absent = the preset's default
     groups = collect(runs)
-    assert sorted(groups) == ["lexa [achiever.gamma=0.95]", "lexa [achiever.gamma=0.99]"]
-    assert len(groups["lexa [achiever.gamma=0.99]"]) == 3 and len(groups["lexa [achiever.gamma=0.95]"]) == 1
+    assert sorted(groups) == ["lexa [achiever.gamma=0.95]", "lexa [achiever.gamma=0.9]"]
+    assert len(groups["lexa [achiever.gamma=0.95]"]) == 3 and len(groups["lexa [achiever.gamma=0.9]"]) == 1
     assert list(collect(runs[:2])) == ["lexa"]  # one configuration: the plain label
     with pytest.raises(PoelError, match="matches several methods"):
         compare(groups, "lexa")
