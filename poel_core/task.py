@@ -4,7 +4,8 @@ The kernel holds no scene: it asks for the task by name (``DEFAULT_TASK``
 unless ``--task`` or a run's ``run.json`` names another) and passes
 ``task.scene`` to what needs it. A goal (an item of ``task.goals(scene)``)
 has ``name``, ``category`` (one of ``task.categories``), ``object``,
-``description``, ``target_state(scene) -> SimState`` and ``success(state, scene) -> bool``.
+``description``, ``target_state(scene) -> SimState``, ``success(state, scene) -> bool`` and optionally
+``distance(state, scene) -> float`` (how far from success; evaluations record it where present).
 """
 
 from __future__ import annotations

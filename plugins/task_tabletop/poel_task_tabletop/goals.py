@@ -66,6 +66,26 @@ class Goal:
             return success.place_success(state, self.object, self.box, scene)
         raise ValueError(f"unknown goal category {self.category!r}")
 
+    def distance(self, state: SimState, scene: Scene = DEFAULT_SCENE) -> float:
+        """How far ``state`` is from achieving this goal, in the quantity its success test thresholds.
+
+        Success is binary and one goal is close to one outcome per evaluation, so two methods
+        that both fail (or both succeed) look the same; the distance tells by how much. Posture:
+        the largest free-joint error (rad); reaching: end effector to cube centre (m); pushing:
+        cube to target in the table plane (m); pick-and-place: cube to the box's centre in the
+        table plane (m).
+        """
+        if self.category == "posture":
+            free = list(scene.robot.free_joints)
+            return float(np.max(np.abs(np.asarray(state.joints)[free] - np.asarray(self.joints)[free])))
+        if self.category == "reaching":
+            return float(np.linalg.norm(state.ee_position - state.position(self.object)))
+        if self.category == "pushing":
+            return float(np.linalg.norm(state.position(self.object)[:2] - np.asarray(self.target_xy)))
+        if self.category == "pick_place":
+            return float(np.linalg.norm(state.position(self.object)[:2] - np.asarray(scene.box(self.box).position)[:2]))
+        raise ValueError(f"unknown goal category {self.category!r}")
+
 
 def _ik(point: tuple[float, float, float], scene: Scene) -> tuple[float, ...]:
     return tuple(float(x) for x in kinematics.inverse(np.array(point), scene.robot))

@@ -68,7 +68,13 @@ def _print_eval(result: dict) -> None:
     if not cats:
         print("no evaluation yet")
         return
-    print(output.table(["category", "success"], [[k, f"{v:.2f}"] for k, v in cats.items()]))
+    dist = result.get("category_distances", {})
+    if not dist:
+        print(output.table(["category", "success"], [[k, f"{v:.2f}"] for k, v in cats.items()]))
+        return
+    # the final distance's unit is the success test's: rad for posture, m for the rest
+    rows = [[k, f"{v:.2f}", f"{dist[k]:.3f}" if k in dist else ""] for k, v in cats.items()]
+    print(output.table(["category", "success", "final distance (posture: rad, else m)"], rows))
 
 
 def _eval_args(p: argparse.ArgumentParser) -> None:

@@ -4,7 +4,11 @@ The goal is shown as an observation of the goal's target state (an image in
 ``pixels`` mode, proprioception and object poses in ``state`` mode), taken by
 putting the simulator in that state; the episode then starts from the arm's
 home pose. Success is the task's ground-truth test on the final state (the
-LEXA metric), averaged per goal, then per category and per colour.
+LEXA metric), averaged per goal, then per category and per colour. Where the
+task's goals offer ``distance(state, scene)`` (how far the final state is from
+the goal, in the quantity the success test thresholds), its mean per goal and
+per group is recorded beside the success: a binary outcome per goal cannot
+tell a near miss from an arm that went elsewhere.
 
 Frames are rendered only when a :class:`Recorder` asks for them: the
 evaluation itself runs in the config's observation mode (``state`` for
@@ -67,8 +71,8 @@ def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
 
 def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np.ndarray], seed: int,
                      action_repeat: int = 1, start: str | None = None, frames: list[np.ndarray] | None = None,
-                     film: bool = False, size: int | None = None) -> bool:
-    """One evaluation episode; True when the final state achieves ``goal``.
+                     film: bool = False, size: int | None = None) -> SimState:
+    """One evaluation episode; its final ground-truth state (score it with ``goal.success``).
 
     ``start``: None for the arm's home pose (the goal suite's start), or an
     object name for a start near it (to measure what near-object starts,
@@ -92,7 +96,7 @@ def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np
             break
     if frames is not None and not film:
         frames.append(render_frame(env, size))
-    return bool(goal.success(SimState.from_dict(info["state"]), env.scene))
+    return SimState.from_dict(info["state"])
 
 
 def group_of(goal: Goal) -> str:
@@ -145,18 +149,29 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
     """
     goals = select_goals(env.scene, names, task)
     per_goal: dict[str, float] = {}
+    distances: dict[str, float] = {}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
         goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
-        wins = []
+        wins, dists = [], []
         for k in range(episodes):
             frames: list[np.ndarray] | None = [] if recorder is not None else None
             film = recorder is not None and recorder.film(i, goal, k)
-            won = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
-                                   start=start, frames=frames, film=film, size=recorder.size if recorder else None)
+            final = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
+                                     start=start, frames=frames, film=film, size=recorder.size if recorder else None)
+            won = bool(goal.success(final, env.scene))
             wins.append(won)
+            if hasattr(goal, "distance"):
+                dists.append(float(goal.distance(final, env.scene)))
             if recorder is not None:
                 recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
-    return {"episodes": episodes, "start": start or "home", "goals": per_goal,
-            "categories": summarise(per_goal, goals, task)}
+        if dists:
+            distances[goal.name] = float(np.mean(dists))
+    out = {"episodes": episodes, "start": start or "home", "goals": per_goal,
+           "categories": summarise(per_goal, goals, task)}
+    if distances:
+        # mean final distance per goal and per group; "all" mixes units (rad, m), so it is dropped
+        out["distances"] = distances
+        out["category_distances"] = {k: v for k, v in summarise(distances, goals, task).items() if k != "all"}
+    return out

@@ -270,7 +270,8 @@ def _run_locked(opts: RunOptions, cfg: dict[str, Any], rd: RunDir) -> dict[str, 
         result = evaluate(env, agent, run_cfg["eval_episodes"], run_cfg["eval_goals"], seed=10_000 + step,
                           action_repeat=repeat, recorder=recorder, task=task)
         rd.write_json(f"eval/step_{step:010d}.json", {"step": step, **result})
-        log.log(step, {f"eval/{k}": v for k, v in result["categories"].items()})
+        log.log(step, {f"eval/{k}": v for k, v in result["categories"].items()}
+                | {f"eval_distance/{k}": v for k, v in result.get("category_distances", {}).items()})
         video.save_training(rd.path, step, recorder.episodes, log)
         counters["last_eval"] = step
         return result
