@@ -65,3 +65,9 @@ def test_evaluation_records_final_distances_beside_success(tmp_path):
     # a success is a distance under its threshold, so the two never disagree
     assert (result["goals"]["reach_blue"] == 1.0) is (result["distances"]["reach_blue"] <= T.REACH_RADIUS)
     assert set(result["category_distances"]) == {"posture", "reaching", "reaching/blue", "pushing", "pushing/blue"}
+    for name, final in result["distances"].items():
+        # the closest on the way is at most the start and the end
+        closest = result["closest_distances"][name]
+        assert closest <= final + 1e-9 and closest <= result["start_distances"][name] + 1e-9
+    # every episode starts at home, where the arm is in posture_home: its start distance is (nearly) zero
+    assert result["start_distances"]["posture_home"] < 0.05

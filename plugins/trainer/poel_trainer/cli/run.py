@@ -75,6 +75,7 @@ def _print_eval(result: dict) -> None:
     # the final distance's unit is the success test's: rad for posture, m for the rest
     rows = [[k, f"{v:.2f}", f"{dist[k]:.3f}" if k in dist else ""] for k, v in cats.items()]
     print(output.table(["category", "success", "final distance (posture: rad, else m)"], rows))
+    print("per goal (JSON: distances, start_distances, closest_distances): poel eval RUN --json")
 
 
 def _eval_args(p: argparse.ArgumentParser) -> None:

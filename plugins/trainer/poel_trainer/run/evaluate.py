@@ -7,8 +7,10 @@ home pose. Success is the task's ground-truth test on the final state (the
 LEXA metric), averaged per goal, then per category and per colour. Where the
 task's goals offer ``distance(state, scene)`` (how far the final state is from
 the goal, in the quantity the success test thresholds), its mean per goal and
-per group is recorded beside the success: a binary outcome per goal cannot
-tell a near miss from an arm that went elsewhere.
+per group is recorded beside the success (with, per goal, the distance at the
+start and the closest on the way): a binary outcome per goal cannot tell a near
+miss from an arm that went elsewhere, nor an arm that started at the goal and
+left it from one that never got there.
 
 Frames are rendered only when a :class:`Recorder` asks for them: the
 evaluation itself runs in the config's observation mode (``state`` for
@@ -71,8 +73,8 @@ def goal_observation(env: Any, goal: Goal) -> dict[str, np.ndarray]:
 
 def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np.ndarray], seed: int,
                      action_repeat: int = 1, start: str | None = None, frames: list[np.ndarray] | None = None,
-                     film: bool = False, size: int | None = None) -> SimState:
-    """One evaluation episode; its final ground-truth state (score it with ``goal.success``).
+                     film: bool = False, size: int | None = None) -> list[SimState]:
+    """One evaluation episode; its ground-truth states, at the start and after each action (score the last).
 
     ``start``: None for the arm's home pose (the goal suite's start), or an
     object name for a start near it (to measure what near-object starts,
@@ -81,6 +83,7 @@ def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np
     action (and the first) when ``film``, else only the final one.
     """
     obs, info = env.reset(seed=seed, options={"init": "near", "object": start} if start else None)
+    states = [SimState.from_dict(info["state"])]
     if frames is not None and film:
         frames.append(render_frame(env, size))
     state = None
@@ -90,13 +93,14 @@ def run_goal_episode(env: Any, agent: Any, goal: Goal, goal_obs: Mapping[str, np
             obs, _, _, truncated, info = env.step(action)
             if truncated:
                 break
+        states.append(SimState.from_dict(info["state"]))
         if frames is not None and film:
             frames.append(render_frame(env, size))
         if truncated:
             break
     if frames is not None and not film:
         frames.append(render_frame(env, size))
-    return SimState.from_dict(info["state"])
+    return states
 
 
 def group_of(goal: Goal) -> str:
@@ -149,29 +153,34 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
     """
     goals = select_goals(env.scene, names, task)
     per_goal: dict[str, float] = {}
-    distances: dict[str, float] = {}
+    # goal -> mean over episodes of the distance at the start, the closest on the way, and at the end
+    distances: dict[str, dict[str, float]] = {"start": {}, "closest": {}, "final": {}}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
         goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
-        wins, dists = [], []
+        wins, dists = [], []  # dists: (start, closest, final) per episode
         for k in range(episodes):
             frames: list[np.ndarray] | None = [] if recorder is not None else None
             film = recorder is not None and recorder.film(i, goal, k)
-            final = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k, action_repeat=action_repeat,
-                                     start=start, frames=frames, film=film, size=recorder.size if recorder else None)
-            won = bool(goal.success(final, env.scene))
+            states = run_goal_episode(env, agent, goal, goal_obs, seed=seed + 1000 * i + k,
+                                      action_repeat=action_repeat, start=start, frames=frames, film=film,
+                                      size=recorder.size if recorder else None)
+            won = bool(goal.success(states[-1], env.scene))
             wins.append(won)
             if hasattr(goal, "distance"):
-                dists.append(float(goal.distance(final, env.scene)))
+                d = [float(goal.distance(st, env.scene)) for st in states]
+                dists.append((d[0], min(d), d[-1]))
             if recorder is not None:
                 recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
-        if dists:
-            distances[goal.name] = float(np.mean(dists))
+        for j, key in enumerate(("start", "closest", "final") if dists else ()):
+            distances[key][goal.name] = float(np.mean([d[j] for d in dists]))
     out = {"episodes": episodes, "start": start or "home", "goals": per_goal,
            "categories": summarise(per_goal, goals, task)}
-    if distances:
-        # mean final distance per goal and per group; "all" mixes units (rad, m), so it is dropped
-        out["distances"] = distances
-        out["category_distances"] = {k: v for k, v in summarise(distances, goals, task).items() if k != "all"}
+    if distances["final"]:
+        # mean distances per goal and per group; "all" would mix units (rad, m), so it is dropped
+        out["distances"] = distances["final"]
+        out["category_distances"] = {k: v for k, v in summarise(distances["final"], goals, task).items() if k != "all"}
+        out["start_distances"] = distances["start"]
+        out["closest_distances"] = distances["closest"]
     return out
