@@ -39,3 +39,24 @@ def test_tables_and_comparison_use_the_window_and_say_so():
     assert diff["difference"] == pytest.approx(0.75 - 0.375) and diff["last"] == 4
     assert "mean of the last 4 evaluations" in compare_markdown(compare(groups, "lexa", last=4))
     assert "final evaluation;" in compare_markdown(compare(groups, "lexa"))
+
+
+def test_the_distance_table_averages_the_same_window_and_marks_runs_without_distances():
+    from poel_trainer.experiment.results import final_distance
+
+    with_d = _run("poel [blue_cube]", [0, 0, 1, 1], ["blue_cube"])
+    with_d["distance_curve"] = [(step, {"posture": 0.1, "reaching/blue": d})
+                                for (step, _), d in zip(with_d["curve"], [0.5, 0.4, 0.08, 0.06], strict=True)]
+    assert final_distance(with_d, 2)["reaching/blue"] == pytest.approx(0.07)
+    assert final_distance(with_d)["reaching/blue"] == pytest.approx(0.06)
+    old = _run("lexa", [0, 1, 0, 0])  # evaluated before distances were recorded
+    assert final_distance(old, 4) == {}
+    rows = results_table({"poel [blue_cube]": [with_d], "lexa": [old]}, last=2)
+    assert rows[0]["distance reaching/blue"][0] == pytest.approx(0.07) and rows[0]["distance seeds"] == 1
+    md = table_markdown(rows)
+    assert "Final distance to the goal" in md
+    poel_line = next(line for line in md.splitlines() if line.startswith("| poel") and "0.070" in line)
+    assert "0.100" in poel_line  # posture's joint error
+    assert "| lexa | 0 | - |" in md
+    # no run with distances: no distance table at all
+    assert "Final distance" not in table_markdown(results_table({"lexa": [old]}))

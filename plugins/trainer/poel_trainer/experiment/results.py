@@ -20,6 +20,13 @@ FOCUS_OBJECTS = ("red_cube", "green_cube", "blue_cube")
 TABLE_GROUPS = ("posture", "reaching/blue", "reaching/green", "pushing/blue", "pushing/green",
                 "pick_place/blue", "pick_place/green", "all")
 
+#: The columns of the final-distance table (every group but "all", whose units would mix).
+DISTANCE_GROUPS = TABLE_GROUPS[:-1]
+
+DISTANCE_NOTE = ("Final distance to the goal, lower is better (posture: the largest joint error, rad; reaching: end "
+                 "effector to cube, m; pushing: cube to target, m; pick_place: cube to box centre, m); '-': runs "
+                 "evaluated before evaluations recorded distances.")
+
 
 def run_label(meta: dict[str, Any]) -> str:
     """``poel [blue_cube]``, ``alan``, ``lexa``: method plus relevant objects."""
@@ -148,13 +155,17 @@ def load_run(path: str | Path) -> dict[str, Any]:
                         "pass directories written by 'poel run' or 'poel export'")
     meta = json.loads((path / "run.json").read_text())
     curve = []
+    distances = []  # (step, group -> mean final distance), for evaluations that recorded one
     episodes = []
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
         curve.append((int(data["step"]), eval_groups(data, meta.get("task"))))  # no task recorded: tabletop
+        if data.get("category_distances"):
+            distances.append((int(data["step"]), dict(data["category_distances"])))
         episodes.append(int(data.get("episodes", 1)))
     method = meta["config"].get("method", {})
     return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,
+            "distance_curve": distances,
             "focus": focus_from_rows(read(path / "metrics.jsonl")),
             "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
             "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0,
@@ -253,7 +264,18 @@ def final_success(run: dict[str, Any], last: int = 1) -> dict[str, float]:
     """
     if last < 1:
         raise PoelError(f"the final success averages at least 1 evaluation, got {last}", "use --last 1 or more")
-    points = [cats for _, cats in run["curve"][-last:]]
+    return _last_mean(run["curve"], last)
+
+
+def final_distance(run: dict[str, Any], last: int = 1) -> dict[str, float]:
+    """A run's final distance per group, over the same last ``last`` evaluations; {} when none recorded one."""
+    curve = run.get("distance_curve") or []
+    final_steps = {step for step, _ in run["curve"][-last:]}
+    return _last_mean([p for p in curve if p[0] in final_steps], last)
+
+
+def _last_mean(curve: Sequence[tuple[int, dict[str, float]]], last: int) -> dict[str, float]:
+    points = [cats for _, cats in curve[-last:]]
     keys = set.intersection(*(set(c) for c in points)) if points else set()
     return {k: float(np.mean([c[k] for c in points])) for k in points[-1] if k in keys} if points else {}
 
@@ -271,6 +293,10 @@ def results_table(groups: dict[str, list[dict[str, Any]]], last: int = 1) -> lis
                                "episodes": min((r["eval_episodes"] for r in runs if r["curve"]), default=0)}
         for g in TABLE_GROUPS:
             row[g] = mean_se([f[g] for f in finals if g in f])
+        dists = [d for d in (final_distance(r, last) for r in runs if r["curve"]) if d]
+        for g in DISTANCE_GROUPS:
+            row[f"distance {g}"] = mean_se([d[g] for d in dists if g in d])
+        row["distance seeds"] = len(dists)
         for cube in FOCUS_OBJECTS:
             row[f"near {cube}"] = mean_se([r["focus"][f"focus/{cube}/near"] for r in runs
                                            if f"focus/{cube}/near" in r["focus"]])
@@ -297,6 +323,13 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             cells += [_cell(r[c], digits) for c in cols]
             lines.append("| " + " | ".join(cells) + " |")
         out.append("\n".join(lines))
+    if any(np.isfinite(r.get(f"distance {g}", (np.nan,))[0]) for r in rows for g in DISTANCE_GROUPS):
+        head = ["method", "seeds", *DISTANCE_GROUPS]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in rows:
+            lines.append("| " + " | ".join([r["method"], str(r["distance seeds"]),
+                                            *(_cell(r[f"distance {g}"], 3) for g in DISTANCE_GROUPS)]) + " |")
+        out += ["\n".join(lines), DISTANCE_NOTE]
     last = max((r.get("last", 1) for r in rows), default=1)
     if last > 1:  # say what "final" means when it is not the final evaluation alone
         out.insert(1, f"Success: each run's mean over its last {last} evaluations, then mean ± standard error "
