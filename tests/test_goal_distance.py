@@ -71,3 +71,6 @@ def test_evaluation_records_final_distances_beside_success(tmp_path):
         assert closest <= final + 1e-9 and closest <= result["start_distances"][name] + 1e-9
     # every episode starts at home, where the arm is in posture_home: its start distance is (nearly) zero
     assert result["start_distances"]["posture_home"] < 0.05
+    # the arm's error is recorded for every goal, and for a posture goal it is the goal's distance
+    assert set(result["arm_distances"]) == set(result["distances"])
+    assert result["arm_distances"]["posture_home"] == pytest.approx(result["distances"]["posture_home"])

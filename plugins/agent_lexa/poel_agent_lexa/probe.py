@@ -28,6 +28,10 @@ itself, on windows sampled from the run's own replay:
   actor nothing but the horizon's rewards; one whose slope is many times the
   rewards' decides the actor's gradient alone (docs/results.md measures both
   around the collapse every run shows at 40,000-60,000 steps).
+* **cube_motion**: on replayed windows in which a cube moved, whether the
+  world model predicts the move open-loop from the recorded actions
+  (:mod:`poel_agent_lexa.cube_motion`); without that, no achiever can learn
+  to push in imagination.
 
 ``--checkpoint`` probes an earlier checkpoint of the run (``run.keep_every``
 keeps them) instead of the latest.
@@ -113,6 +117,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     from poel_core.errors import ConfigError
     from poel_core.reward import RewardContext
 
+    from .cube_motion import cube_motion
     from .rssm import RSSM
 
     run = Path(run_dir)
@@ -202,9 +207,15 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                                "p90": float(np.percentile(r, 90)), "std": float(r.std()),
                                "near_relevant_mean": float(r[near].mean()) if near.any() else float("nan"),
                                "elsewhere_mean": float(r[~near].mean())}
+    out["cube_motion"] = cube_motion(agent, eps, length, _cube_position, EE)
     out["values"] = {name: {k: float(np.mean([v[name][k] for v in val_l])) for k in val_l[0][name]}
                      for name in val_l[0]}
     return out
+
+
+def _cube_position(k: int) -> slice:
+    """Cube ``k``'s position (3,) in the decoded state vector."""
+    return slice(CUBE_BASE + CUBE_WIDTH * k, CUBE_BASE + CUBE_WIDTH * k + 3)
 
 
 def value_stats(agent: Any, start: Mapping[str, Any], traj: Mapping[str, Any],
@@ -257,6 +268,14 @@ def _table(res: dict[str, Any]) -> str:
         d = res["disagreement"]
         lines.append(f"  disagreement reward: p10 {d['p10']:.2f}, p50 {d['p50']:.2f}, p90 {d['p90']:.2f}; "
                      f"near relevant {d['near_relevant_mean']:.2f}, elsewhere {d['elsewhere_mean']:.2f}")
+    m = res.get("cube_motion", {})
+    if m.get("windows"):
+        lines.append(f"  cube motion ({m['windows']} windows of {m['window_steps']} steps in which a cube moved a "
+                     f"median {m['moved_m']:.3f} m): open-loop error {m['open_loop_error_m']:.3f} m, posterior "
+                     f"{m['posterior_error_m']:.3f} m, fraction of the move predicted {m['fraction_of_move']:.2f}; "
+                     f"end effector open-loop error {m['ee_open_loop_error_m']:.3f} m")
+    elif m:
+        lines.append("  cube motion: no replayed window in which a cube moved")
     for name, v in res.get("values", {}).items():
         extra = f", one step's reward slope {v['reward_slope']:.3f}" if "reward_slope" in v else ""
         lines.append(f"  {name} value: mean {v['mean']:.1f}, std over starts {v['std_over_starts']:.2f}, "

@@ -69,3 +69,38 @@ def test_probe_reads_an_earlier_checkpoint_and_refuses_a_wrong_one(poel_run, tmp
 def test_probe_refuses_a_directory_without_a_run(tmp_path):
     out = subprocess.run([*POEL, "probe", str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and out.stderr.count("\n") <= 2, out.stderr
+
+
+def test_moving_windows_finds_the_cube_that_moved_and_only_whole_windows():
+    from poel_agent_lexa.cube_motion import moving_windows
+
+    t, length = 50, 10
+    still = {"object_positions": np.zeros((t, 3, 3), np.float32), "is_first": np.eye(1, t, dtype=bool)[0],
+             "action": np.zeros((t, 5), np.float32)}
+    pushed = {k: v.copy() for k, v in still.items()}
+    pushed["object_positions"][25:, 2, 0] = np.linspace(0.0, 0.1, t - 25)  # the blue cube slides 10 cm
+    data, which = moving_windows([still, pushed], length)
+    assert len(which) >= 1 and set(which.tolist()) == {2}
+    assert data["object_positions"].shape == (len(which), length, 3, 3)
+    assert moving_windows([still], length)[1].size == 0
+
+
+def test_probe_measures_whether_the_model_predicts_a_moved_cube(poel_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(poel_run, run)
+    last = sorted(p for p in (run / "replay").glob("ep_*") if p.is_dir())[-1]
+    moved = run / "replay" / (last.name + "_moved")  # sorts last: the most recent episode
+    shutil.copytree(last, moved)
+    pos = np.load(moved / "object_positions.npy")
+    pos[:, 2, 0] += np.linspace(0.0, 0.1, len(pos))  # the blue cube slides 10 cm over the episode
+    np.save(moved / "object_positions.npy", pos)
+    out = subprocess.run([*POEL, "probe", str(run), "--windows", "32", "--json"], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    m = json.loads(out.stdout)["cube_motion"]
+    assert m["windows"] >= 1 and m["moved_m"] > 0.02
+    assert all(np.isfinite(m[k]) and m[k] >= 0 for k in ("open_loop_error_m", "posterior_error_m",
+                                                          "ee_open_loop_error_m"))
+    assert np.isfinite(m["fraction_of_move"])

@@ -76,8 +76,7 @@ class Goal:
         table plane (m).
         """
         if self.category == "posture":
-            free = list(scene.robot.free_joints)
-            return float(np.max(np.abs(np.asarray(state.joints)[free] - np.asarray(self.joints)[free])))
+            return self.arm_distance(state, scene)
         if self.category == "reaching":
             return float(np.linalg.norm(state.ee_position - state.position(self.object)))
         if self.category == "pushing":
@@ -85,6 +84,16 @@ class Goal:
         if self.category == "pick_place":
             return float(np.linalg.norm(state.position(self.object)[:2] - np.asarray(scene.box(self.box).position)[:2]))
         raise ValueError(f"unknown goal category {self.category!r}")
+
+    def arm_distance(self, state: SimState, scene: Scene = DEFAULT_SCENE) -> float:
+        """The largest free-joint error (rad) from the arm of the goal image, whatever the category.
+
+        Every goal image shows an arm posture too (behind the pushed cube, above the box), and the
+        achiever is rewarded for matching the whole image: an arm at the goal's posture with the
+        cube where it was is the achiever matching the arm and not moving the object.
+        """
+        free = list(scene.robot.free_joints)
+        return float(np.max(np.abs(np.asarray(state.joints)[free] - np.asarray(self.joints)[free])))
 
 
 def _ik(point: tuple[float, float, float], scene: Scene) -> tuple[float, ...]:

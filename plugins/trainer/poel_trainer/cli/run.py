@@ -73,8 +73,10 @@ def _print_eval(result: dict) -> None:
         print(output.table(["category", "success"], [[k, f"{v:.2f}"] for k, v in cats.items()]))
         return
     # the final distance's unit is the success test's: rad for posture, m for the rest
-    rows = [[k, f"{v:.2f}", f"{dist[k]:.3f}" if k in dist else ""] for k, v in cats.items()]
-    print(output.table(["category", "success", "final distance (posture: rad, else m)"], rows))
+    arm = result.get("category_arm_distances", {})
+    rows = [[k, f"{v:.2f}", f"{dist[k]:.3f}" if k in dist else "", f"{arm[k]:.2f}" if k in arm else ""]
+            for k, v in cats.items()]
+    print(output.table(["category", "success", "final distance (posture: rad, else m)", "arm error (rad)"], rows))
     print("per goal (JSON: distances, start_distances, closest_distances): poel eval RUN --json")
 
 

@@ -154,11 +154,11 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
     goals = select_goals(env.scene, names, task)
     per_goal: dict[str, float] = {}
     # goal -> mean over episodes of the distance at the start, the closest on the way, and at the end
-    distances: dict[str, dict[str, float]] = {"start": {}, "closest": {}, "final": {}}
+    distances: dict[str, dict[str, float]] = {"start": {}, "closest": {}, "final": {}, "arm": {}}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
         goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
-        wins, dists = [], []  # dists: (start, closest, final) per episode
+        wins, dists, arms = [], [], []  # dists: (start, closest, final) per episode; arms: final arm error
         for k in range(episodes):
             frames: list[np.ndarray] | None = [] if recorder is not None else None
             film = recorder is not None and recorder.film(i, goal, k)
@@ -170,11 +170,15 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
             if hasattr(goal, "distance"):
                 d = [float(goal.distance(st, env.scene)) for st in states]
                 dists.append((d[0], min(d), d[-1]))
+            if hasattr(goal, "arm_distance"):
+                arms.append(float(goal.arm_distance(states[-1], env.scene)))
             if recorder is not None:
                 recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
         for j, key in enumerate(("start", "closest", "final") if dists else ()):
             distances[key][goal.name] = float(np.mean([d[j] for d in dists]))
+        if arms:
+            distances["arm"][goal.name] = float(np.mean(arms))
     out = {"episodes": episodes, "start": start or "home", "goals": per_goal,
            "categories": summarise(per_goal, goals, task)}
     if distances["final"]:
@@ -183,4 +187,9 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
         out["category_distances"] = {k: v for k, v in summarise(distances["final"], goals, task).items() if k != "all"}
         out["start_distances"] = distances["start"]
         out["closest_distances"] = distances["closest"]
+    if distances["arm"]:
+        # the final arm's error from the goal image's arm (rad), for every goal: did it match the arm only?
+        out["arm_distances"] = distances["arm"]
+        out["category_arm_distances"] = {k: v for k, v in summarise(distances["arm"], goals, task).items()
+                                         if k != "all"}
     return out

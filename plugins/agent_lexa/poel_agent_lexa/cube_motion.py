@@ -1,0 +1,96 @@
+"""Does the world model see a cube move when the arm pushes it? The probe's ``cube_motion`` section.
+
+Pushing and pick-and-place can only be learned in imagination if the world
+model predicts that a cube moves when the arm drives into it: the achiever's
+actor gets its gradient through the model's imagined states. On replayed
+windows in which a cube really moved (more than ``MIN_MOVE`` in the table
+plane between the window's first and last step), this compares three
+answers for where the cube is at the last step:
+
+* **static**: the cube where it was at the first step (a model that never
+  moves cubes); its error is the true displacement;
+* **posterior**: the model's decoding of its filtered state, which has seen
+  every observation of the window (does the model represent the new place?);
+* **open loop**: the model's decoding after imagining the window from its
+  first state with the recorded actions only (does it predict the push?).
+
+``fraction_of_move`` is the open-loop displacement projected on the true
+one, divided by its length (1: the whole push predicted, 0: the cube kept
+still). The end effector's open-loop error over the same windows is given
+beside it, for scale. A window can also hold a cube that fell or was put
+back on the table (the env resets cubes that leave it); those are moves too,
+and the model should see them in its posterior.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+#: A cube "moved" in a window when its centre went further than this in the table plane (m).
+MIN_MOVE = 0.02
+#: At most this many moving windows are probed (the first found in the most recent episodes).
+LIMIT = 256
+
+
+def moving_windows(eps: Sequence[dict[str, np.ndarray]], length: int, min_move: float = MIN_MOVE,
+                   limit: int = LIMIT) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Windows (n, T, ...) in which a cube moved, and that cube's index (n,); empty when none did."""
+    picks: list[tuple[dict[str, np.ndarray], int, int]] = []
+    for ep in reversed(eps):  # the most recent episodes first: the model was trained on their like
+        pos = ep["object_positions"]  # (T_ep, K, 3)
+        for o in range(0, len(pos) - length + 1, length):  # non-overlapping, so no push is counted twice
+            if ep["is_first"][o + 1:o + length].any():
+                continue
+            move = np.linalg.norm(pos[o + length - 1, :, :2] - pos[o, :, :2], axis=-1)  # (K,)
+            if move.max() > min_move:
+                picks.append((ep, o, int(move.argmax())))
+        if len(picks) >= limit:
+            break
+    picks = picks[:limit]
+    if not picks:
+        return {}, np.zeros(0, dtype=int)
+    data = {k: np.stack([e[k][o:o + length] for e, o, _ in picks]) for k in eps[0]}
+    return data, np.array([k for _, _, k in picks])
+
+
+def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, cube_slice: Any,
+                ee_slice: slice) -> dict[str, Any]:
+    """The section's numbers (medians over the moving windows); ``{"windows": 0}`` when no cube moved.
+
+    ``cube_slice(k)``: the slice of cube ``k``'s position in the decoded state vector.
+    """
+    import torch
+
+    from .rssm import RSSM
+
+    data, which = moving_windows(eps, length)
+    if not len(which):
+        return {"windows": 0}
+    batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
+             for k in ("action", "is_first", "proprio", "objects")}
+    scale = agent.wm.state_scale
+    with torch.no_grad():
+        _, post, _, _ = agent.wm.loss(batch)
+        posterior = (agent.wm.decoder(RSSM.feat(post)[:, -1]) / scale).numpy()  # (n, 29)
+        state = {k: v[:, 0] for k, v in post.items()}
+        for t in range(1, length):  # action[:, t] led to observation t
+            state = agent.wm.rssm.img_step(state, batch["action"][:, t], sample=False)
+        open_loop = (agent.wm.decoder(RSSM.feat(state)) / scale).numpy()  # (n, 29)
+    rows = np.arange(len(which))
+    true = data["object_positions"][rows, :, which]  # (n, T, 3): the moving cube's true positions
+    first, last = true[:, 0, :2], true[:, -1, :2]
+    pick = lambda dec: np.stack([dec[i, cube_slice(k)][:2] for i, k in enumerate(which)])  # noqa: E731
+    post_xy, open_xy = pick(posterior), pick(open_loop)
+    moved = last - first  # (n, 2)
+    fraction = ((open_xy - first) * moved).sum(-1) / (moved ** 2).sum(-1)
+    ee_true = data["ee_position"][:, -1]
+    med = lambda x: float(np.median(x))  # noqa: E731
+    return {"windows": int(len(which)), "window_steps": int(length), "min_move_m": MIN_MOVE,
+            "moved_m": med(np.linalg.norm(moved, axis=-1)),  # also the static answer's error
+            "posterior_error_m": med(np.linalg.norm(post_xy - last, axis=-1)),
+            "open_loop_error_m": med(np.linalg.norm(open_xy - last, axis=-1)),
+            "fraction_of_move": med(fraction),
+            "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1))}
