@@ -71,14 +71,13 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
         return {"windows": 0}
     batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
              for k in ("action", "is_first", "proprio", "objects")}
-    scale = agent.wm.state_scale
     with torch.no_grad():
         _, post, _, _ = agent.wm.loss(batch)
-        posterior = (agent.wm.decoder(RSSM.feat(post)[:, -1]) / scale).numpy()  # (n, 29)
+        posterior = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()  # (n, 29)
         state = {k: v[:, 0] for k, v in post.items()}
         for t in range(1, length):  # action[:, t] led to observation t
             state = agent.wm.rssm.img_step(state, batch["action"][:, t], sample=False)
-        open_loop = (agent.wm.decoder(RSSM.feat(state)) / scale).numpy()  # (n, 29)
+        open_loop = agent.wm.to_state(agent.wm.decoder(RSSM.feat(state))).numpy()  # (n, 29)
     rows = np.arange(len(which))
     true = data["object_positions"][rows, :, which]  # (n, T, 3): the moving cube's true positions
     first, last = true[:, 0, :2], true[:, -1, :2]

@@ -32,6 +32,12 @@ itself, on windows sampled from the run's own replay:
   world model predicts the move open-loop from the recorded actions
   (:mod:`poel_agent_lexa.cube_motion`); without that, no achiever can learn
   to push in imagination.
+* **goal_reward_parts**: for each goal category, the share of the
+  achiever's observation-reward distance (decoder targets, from the home
+  start to the goal's observation) that is the objects' and not the arm's,
+  and the reward left when the arm matches the goal exactly. When the
+  objects are a small share, an achiever that matches the arm has earned
+  most of its reward without touching the cube.
 
 ``--checkpoint`` probes an earlier checkpoint of the run (``run.keep_every``
 keeps them) instead of the latest.
@@ -136,10 +142,11 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     env = make_env(meta["sim"], cfg)
     try:
         spec = EnvSpec.from_env(env)
+        agent = make_agent(meta["agent"], spec, cfg, "cpu", int(meta["seed"]))
+        agent.load_state_dict(state["agent"])
+        parts = goal_reward_parts(agent, env, meta.get("task"))
     finally:
         env.close()
-    agent = make_agent(meta["agent"], spec, cfg, "cpu", int(meta["seed"]))
-    agent.load_state_dict(state["agent"])
     names = list(spec.object_names)
     method = cfg.get("method", {})
     relevant = [n for n in method.get("relevant", []) if n in names] or names
@@ -147,7 +154,6 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     rng = np.random.default_rng(seed)
     eps = _episodes(run, recent)
     length = int(cfg["replay"]["length"])
-    scale = agent.wm.state_scale
 
     labels_seen: dict[str, list[np.ndarray]] = {}
     probs: dict[str, list[np.ndarray]] = {}
@@ -167,7 +173,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                     labels_seen.setdefault(name, []).append(truth[name].reshape(-1, len(names)))
             start = {k: v.reshape(-1, v.shape[-1]) for k, v in post.items()}
             traj = agent.explorer.imagine(agent.wm.rssm, start, None)
-            dec = (agent.wm.decoder(traj["feat"]) / scale).numpy()  # (H + 1, N, 29)
+            dec = agent.wm.to_state(agent.wm.decoder(traj["feat"])).numpy()  # (H + 1, N, 29)
             ee = dec[..., EE]
             cubes = np.stack([dec[..., CUBE_BASE + CUBE_WIDTH * i: CUBE_BASE + CUBE_WIDTH * i + 3]
                               for i in range(len(names))], -2)  # (H + 1, N, K, 3)
@@ -208,9 +214,37 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                                "near_relevant_mean": float(r[near].mean()) if near.any() else float("nan"),
                                "elsewhere_mean": float(r[~near].mean())}
     out["cube_motion"] = cube_motion(agent, eps, length, _cube_position, EE)
+    out["goal_reward_parts"] = parts
     out["values"] = {name: {k: float(np.mean([v[name][k] for v in val_l])) for k in val_l[0][name]}
                      for name in val_l[0]}
     return out
+
+
+def goal_reward_parts(agent: Any, env: Any, task: str | None) -> dict[str, dict[str, float]]:
+    """Per goal category: the objects' share of the squared start-to-goal distance, and the reward they leave.
+
+    Uses the real observations (home start, goal state) in the decoder's target space, so it is the
+    reward's make-up, not the model's accuracy.
+    """
+    import torch
+    from poel_trainer.run.evaluate import goal_observation
+
+    from poel_core.task import DEFAULT_TASK, get_task
+
+    def target(obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        return agent.wm.target({k: torch.as_tensor(np.asarray(obs[k])).float() for k in agent.obs_keys}).numpy()
+
+    start, _ = env.reset(seed=0)
+    home = target(start)  # (D,)
+    arm = slice(0, CUBE_BASE)  # proprio: the arm's part of the state vector
+    by_cat: dict[str, list[tuple[float, float]]] = {}
+    for goal in get_task(task or DEFAULT_TASK).goals(env.scene):
+        diff = home - target(goal_observation(env, goal))
+        total, objects = float((diff ** 2).sum()), float((diff[arm.stop:] ** 2).sum())
+        left = -np.sqrt(objects) / np.sqrt(diff.size)  # the observation reward once the arm matches exactly
+        by_cat.setdefault(goal.category, []).append((objects / total if total else 0.0, left))
+    return {c: {"objects_share": float(np.mean([v[0] for v in vals])), "reward_left_by_objects":
+                float(np.mean([v[1] for v in vals])), "goals": len(vals)} for c, vals in by_cat.items()}
 
 
 def _cube_position(k: int) -> slice:
@@ -276,6 +310,9 @@ def _table(res: dict[str, Any]) -> str:
                      f"end effector open-loop error {m['ee_open_loop_error_m']:.3f} m")
     elif m:
         lines.append("  cube motion: no replayed window in which a cube moved")
+    for cat, v in res.get("goal_reward_parts", {}).items():
+        lines.append(f"  achiever reward from home, {cat}: objects {v['objects_share']:.0%} of the squared distance; "
+                     f"reward left with the arm matched {v['reward_left_by_objects']:.2f}")
     for name, v in res.get("values", {}).items():
         extra = f", one step's reward slope {v['reward_slope']:.3f}" if "reward_slope" in v else ""
         lines.append(f"  {name} value: mean {v['mean']:.1f}, std over starts {v['std_over_starts']:.2f}, "

@@ -6,6 +6,13 @@
 standard deviation: with unit std a 0.15 rad joint error costs 0.01 nats,
 which the KL's free nats swamp, so the model never becomes precise enough
 for 0.2 rad posture goals; at scale 10 the same error costs about 1 nat.
+``object_scale`` scales the cubes' positions instead (their quaternions keep
+``state_scale``). A cube moves on a few percent of the steps, so a model can
+leave a pushed cube where it was at small cost in reconstruction; a larger
+scale makes that cost larger. It also weighs the cubes in the achiever's
+``observation`` reward, which is a distance in this scaled space: at scale
+10 a pushing goal's cube is 8% of the squared distance from home to the goal
+(``poel probe``'s ``goal_reward_parts``).
 The decoder reconstructs the encoder's input (Normal, unit std); the
 embed head predicts the encoder embedding from stop-gradient features, so
 the achiever can compare imagined states with goal embeddings.
@@ -21,6 +28,11 @@ from torch import nn
 
 from .nets import ConvDecoder, ConvEncoder, mlp
 from .rssm import RSSM, State
+
+#: The proprioception's length at the front of the state vector (free joints, gripper, end effector).
+PROPRIO = 8
+#: Numbers per object in the state vector: position (3), quaternion (4).
+OBJECT_WIDTH = 7
 
 
 def state_vector(obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
@@ -49,18 +61,29 @@ class WorldModel(nn.Module):
         self.embed_head = mlp(feat, embed, cfg["embed_units"], cfg["embed_layers"])
         self.kl_balance, self.kl_free, self.kl_scale = cfg["kl_balance"], cfg["kl_free"], cfg["kl_scale"]
         self.state_scale = float(cfg["state_scale"])
+        self.object_scale = float(cfg.get("object_scale", self.state_scale))
+        if obs_mode != "pixels":
+            s, o = self.state_scale, self.object_scale
+            per_object = [o] * 3 + [s] * (OBJECT_WIDTH - 3)
+            vec = [s] * PROPRIO + per_object * ((obs_dim - PROPRIO) // OBJECT_WIDTH)
+            # not persistent: it is config, and checkpoints written before it existed load unchanged
+            self.register_buffer("scale", torch.tensor(vec), persistent=False)  # (D,)
+
+    def to_state(self, target: torch.Tensor) -> torch.Tensor:
+        """A decoder output or target (..., D) back in the observation's units (m, rad)."""
+        return target / self.scale
 
     def target(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """What the decoder reconstructs: image in [-0.5, 0.5] (..., 64, 64, 3) or the state vector."""
         if self.obs_mode == "pixels":
             return obs["image"].float() / 255.0 - 0.5
-        return state_vector(obs) * self.state_scale
+        return state_vector(obs) * self.scale
 
     def embed(self, obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """Observation(s) -> embedding (..., E)."""
         if self.obs_mode == "pixels":
             return self.encoder(obs["image"])
-        return self.encoder(state_vector(obs) * self.state_scale)
+        return self.encoder(state_vector(obs) * self.scale)
 
     def loss(self, batch: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, State, torch.Tensor, dict[str, Any]]:
         """World-model loss on a (B, T) batch; returns (loss, posterior, embeddings, metrics)."""

@@ -93,7 +93,10 @@ def test_shipped_cpu_agent_is_small_trained_and_loads_into_the_cpu_preset():
     from poel_trainer.run import resolve_config
 
     preset = resolve_config("lexa", "cpu")
-    assert shipped.config["agent"]["model"] == preset["agent"]["model"]  # the cpu preset's networks
+    # the cpu preset's networks; a key the file predates (model.object_scale) reads as the preset's value
+    model = preset["agent"]["model"]
+    assert set(shipped.config["agent"]["model"]) <= set(model)
+    assert {**model, **shipped.config["agent"]["model"]} == model
     env = make_env("pybullet", preset)
     try:
         agent = make_agent("lexa", EnvSpec.from_env(env), preset, "cpu", 0)
