@@ -17,7 +17,8 @@ answers for where the cube is at the last step:
 ``fraction_of_move`` is the open-loop displacement projected on the true
 one, divided by its length (1: the whole push predicted, 0: the cube kept
 still). The end effector's open-loop error over the same windows is given
-beside it, for scale. A window can also hold a cube that fell or was put
+beside it, for scale, and the control: the posterior's error for cubes in
+windows where none moved. A window can also hold a cube that fell or was put
 back on the table (the env resets cubes that leave it); those are moves too,
 and the model should see them in its posterior.
 """
@@ -31,13 +32,19 @@ import numpy as np
 
 #: A cube "moved" in a window when its centre went further than this in the table plane (m).
 MIN_MOVE = 0.02
+#: A cube is "still" in a window when it moved at most this far (m): the control windows.
+STILL = 0.005
 #: At most this many moving windows are probed (the first found in the most recent episodes).
 LIMIT = 256
 
 
 def moving_windows(eps: Sequence[dict[str, np.ndarray]], length: int, min_move: float = MIN_MOVE,
-                   limit: int = LIMIT) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Windows (n, T, ...) in which a cube moved, and that cube's index (n,); empty when none did."""
+                   limit: int = LIMIT, still: bool = False) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Windows (n, T, ...) in which a cube moved, and that cube's index (n,); empty when none did.
+
+    ``still``: instead, windows in which no cube moved more than ``STILL`` (the control), with the
+    index of a cube chosen in turn.
+    """
     picks: list[tuple[dict[str, np.ndarray], int, int]] = []
     for ep in reversed(eps):  # the most recent episodes first: the model was trained on their like
         pos = ep["object_positions"]  # (T_ep, K, 3)
@@ -45,7 +52,9 @@ def moving_windows(eps: Sequence[dict[str, np.ndarray]], length: int, min_move: 
             if ep["is_first"][o + 1:o + length].any():
                 continue
             move = np.linalg.norm(pos[o + length - 1, :, :2] - pos[o, :, :2], axis=-1)  # (K,)
-            if move.max() > min_move:
+            if still and move.max() <= STILL:
+                picks.append((ep, o, len(picks) % len(move)))
+            elif not still and move.max() > min_move:
                 picks.append((ep, o, int(move.argmax())))
         if len(picks) >= limit:
             break
@@ -69,9 +78,9 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
     data, which = moving_windows(eps, length)
     if not len(which):
         return {"windows": 0}
-    batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
-             for k in ("action", "is_first", "proprio", "objects")}
+    control = _still_error(agent, eps, length, cube_slice)
     with torch.no_grad():
+        batch = _batch(data)
         _, post, _, _ = agent.wm.loss(batch)
         posterior = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()  # (n, 29)
         state = {k: v[:, 0] for k, v in post.items()}
@@ -92,4 +101,29 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
             "posterior_error_m": med(np.linalg.norm(post_xy - last, axis=-1)),
             "open_loop_error_m": med(np.linalg.norm(open_xy - last, axis=-1)),
             "fraction_of_move": med(fraction),
-            "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1))}
+            "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1)),
+            "still_posterior_error_m": control}
+
+
+def _batch(data: dict[str, np.ndarray]) -> dict[str, Any]:
+    import torch
+
+    return {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
+            for k in ("action", "is_first", "proprio", "objects")}
+
+
+def _still_error(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, cube_slice: Any) -> float:
+    """The control: the posterior's median error (m) of a cube's place in windows where no cube moved."""
+    import torch
+
+    from .rssm import RSSM
+
+    data, which = moving_windows(eps, length, still=True)
+    if not len(which):
+        return float("nan")
+    with torch.no_grad():
+        _, post, _, _ = agent.wm.loss(_batch(data))
+        dec = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()  # (n, 29)
+    true = data["object_positions"][np.arange(len(which)), -1, which, :2]  # (n, 2)
+    got = np.stack([dec[i, cube_slice(k)][:2] for i, k in enumerate(which)])
+    return float(np.median(np.linalg.norm(got - true, axis=-1)))

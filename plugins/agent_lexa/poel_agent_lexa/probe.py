@@ -307,7 +307,8 @@ def _table(res: dict[str, Any]) -> str:
         lines.append(f"  cube motion ({m['windows']} windows of {m['window_steps']} steps in which a cube moved a "
                      f"median {m['moved_m']:.3f} m): open-loop error {m['open_loop_error_m']:.3f} m, posterior "
                      f"{m['posterior_error_m']:.3f} m, fraction of the move predicted {m['fraction_of_move']:.2f}; "
-                     f"end effector open-loop error {m['ee_open_loop_error_m']:.3f} m")
+                     f"end effector open-loop error {m['ee_open_loop_error_m']:.3f} m; a still cube's posterior "
+                     f"error {m['still_posterior_error_m']:.3f} m")
     elif m:
         lines.append("  cube motion: no replayed window in which a cube moved")
     for cat, v in res.get("goal_reward_parts", {}).items():
