@@ -78,11 +78,10 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
     data, which = moving_windows(eps, length)
     if not len(which):
         return {"windows": 0}
-    control = _still_error(agent, eps, length, cube_slice)
+    still, still_which = moving_windows(eps, length, still=True)
     with torch.no_grad():
-        batch = _batch(data)
-        _, post, _, _ = agent.wm.loss(batch)
-        posterior = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()  # (n, 29)
+        batch = tensors(data)
+        post, posterior = _posterior(agent, batch)
         state = {k: v[:, 0] for k, v in post.items()}
         for t in range(1, length):  # action[:, t] led to observation t
             state = agent.wm.rssm.img_step(state, batch["action"][:, t], sample=False)
@@ -90,8 +89,7 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
     rows = np.arange(len(which))
     true = data["object_positions"][rows, :, which]  # (n, T, 3): the moving cube's true positions
     first, last = true[:, 0, :2], true[:, -1, :2]
-    pick = lambda dec: np.stack([dec[i, cube_slice(k)][:2] for i, k in enumerate(which)])  # noqa: E731
-    post_xy, open_xy = pick(posterior), pick(open_loop)
+    post_xy, open_xy = _xy(posterior, which, cube_slice), _xy(open_loop, which, cube_slice)
     moved = last - first  # (n, 2)
     fraction = ((open_xy - first) * moved).sum(-1) / (moved ** 2).sum(-1)
     ee_true = data["ee_position"][:, -1]
@@ -102,28 +100,37 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
             "open_loop_error_m": med(np.linalg.norm(open_xy - last, axis=-1)),
             "fraction_of_move": med(fraction),
             "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1)),
-            "still_posterior_error_m": control}
+            "still_posterior_error_m": _still_error(agent, still, still_which, cube_slice)}
 
 
-def _batch(data: dict[str, np.ndarray]) -> dict[str, Any]:
+def tensors(data: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Replay windows as the world model's batch: its four fields as tensors (float, is_first stays bool)."""
     import torch
 
     return {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
             for k in ("action", "is_first", "proprio", "objects")}
 
 
-def _still_error(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, cube_slice: Any) -> float:
+def _posterior(agent: Any, batch: dict[str, Any]) -> tuple[dict[str, Any], np.ndarray]:
+    """The filtered states (B, T, ...) and the decoding of each window's last one, in metres (B, D)."""
+    from .rssm import RSSM
+
+    _, post, _, _ = agent.wm.loss(batch)
+    return post, agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()
+
+
+def _xy(decoded: np.ndarray, which: np.ndarray, cube_slice: Any) -> np.ndarray:
+    """Each window's chosen cube's decoded position in the table plane: (n, D) -> (n, 2)."""
+    return np.stack([decoded[i, cube_slice(k)][:2] for i, k in enumerate(which)])
+
+
+def _still_error(agent: Any, data: dict[str, np.ndarray], which: np.ndarray, cube_slice: Any) -> float:
     """The control: the posterior's median error (m) of a cube's place in windows where no cube moved."""
     import torch
 
-    from .rssm import RSSM
-
-    data, which = moving_windows(eps, length, still=True)
     if not len(which):
         return float("nan")
     with torch.no_grad():
-        _, post, _, _ = agent.wm.loss(_batch(data))
-        dec = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, -1])).numpy()  # (n, 29)
+        _, decoded = _posterior(agent, tensors(data))
     true = data["object_positions"][np.arange(len(which)), -1, which, :2]  # (n, 2)
-    got = np.stack([dec[i, cube_slice(k)][:2] for i, k in enumerate(which)])
-    return float(np.median(np.linalg.norm(got - true, axis=-1)))
+    return float(np.median(np.linalg.norm(_xy(decoded, which, cube_slice) - true, axis=-1)))

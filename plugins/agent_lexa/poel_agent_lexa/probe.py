@@ -61,6 +61,7 @@ STEPS = (0, 5, 10, 15)
 #: Starts "close" to an object for the approach statistic (metres).
 CLOSE = 0.30
 #: proprio = 4 free joints, gripper, end-effector position (3); then per cube position (3) + quaternion (4).
+#: world_model.PROPRIO and OBJECT_WIDTH, written out so the CLI loads this module without torch.
 EE, CUBE_BASE, CUBE_WIDTH = slice(5, 8), 8, 7
 
 
@@ -123,7 +124,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     from poel_core.errors import ConfigError
     from poel_core.reward import RewardContext
 
-    from .cube_motion import cube_motion
+    from .cube_motion import cube_motion, tensors
     from .rssm import RSSM
 
     run = Path(run_dir)
@@ -152,6 +153,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     relevant = [n for n in method.get("relevant", []) if n in names] or names
     ctx = RewardContext(object_names=tuple(names), relevant=tuple(relevant))
     rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)  # the posterior and imagined states are samples: the same seed, the same numbers
     eps = _episodes(run, recent)
     length = int(cfg["replay"]["length"])
 
@@ -160,8 +162,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     dist_l, dis_l, fire_l, val_l = [], [], [], []
     for _ in range(max(windows // 32, 1)):
         data = _windows(eps, 32, length, rng)
-        batch = {k: torch.as_tensor(data[k]) if data[k].dtype == bool else torch.as_tensor(data[k]).float()
-                 for k in ("action", "is_first", "proprio", "objects")}
+        batch = tensors(data)
         with torch.no_grad():
             _, post, _, _ = agent.wm.loss(batch)
             feat = RSSM.feat(post)  # (B, T, F)
@@ -236,11 +237,10 @@ def goal_reward_parts(agent: Any, env: Any, task: str | None) -> dict[str, dict[
 
     start, _ = env.reset(seed=0)
     home = target(start)  # (D,)
-    arm = slice(0, CUBE_BASE)  # proprio: the arm's part of the state vector
     by_cat: dict[str, list[tuple[float, float]]] = {}
     for goal in get_task(task or DEFAULT_TASK).goals(env.scene):
         diff = home - target(goal_observation(env, goal))
-        total, objects = float((diff ** 2).sum()), float((diff[arm.stop:] ** 2).sum())
+        total, objects = float((diff ** 2).sum()), float((diff[CUBE_BASE:] ** 2).sum())  # the arm is [:CUBE_BASE]
         left = -np.sqrt(objects) / np.sqrt(diff.size)  # the observation reward once the arm matches exactly
         by_cat.setdefault(goal.category, []).append((objects / total if total else 0.0, left))
     return {c: {"objects_share": float(np.mean([v[0] for v in vals])), "reward_left_by_objects":

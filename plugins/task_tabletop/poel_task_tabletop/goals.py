@@ -92,8 +92,7 @@ class Goal:
         achiever is rewarded for matching the whole image: an arm at the goal's posture with the
         cube where it was is the achiever matching the arm and not moving the object.
         """
-        free = list(scene.robot.free_joints)
-        return float(np.max(np.abs(np.asarray(state.joints)[free] - np.asarray(self.joints)[free])))
+        return success.posture_error(state, np.array(self.joints), scene)
 
 
 def _ik(point: tuple[float, float, float], scene: Scene) -> tuple[float, ...]:

@@ -17,11 +17,15 @@ from .scene import DEFAULT_SCENE, BoxSpec, Scene
 _EPS = 1e-9
 
 
+def posture_error(state: SimState, target_joints: np.ndarray, scene: Scene = DEFAULT_SCENE) -> float:
+    """The largest free-joint error from the target (rad)."""
+    free = list(scene.robot.free_joints)
+    return float(np.max(np.abs(np.asarray(state.joints)[free] - np.asarray(target_joints)[free])))
+
+
 def posture_success(state: SimState, target_joints: np.ndarray, scene: Scene = DEFAULT_SCENE) -> bool:
     """Every free joint within ``POSTURE_TOLERANCE`` rad of the target."""
-    free = list(scene.robot.free_joints)
-    err = np.abs(np.asarray(state.joints)[free] - np.asarray(target_joints)[free])
-    return bool(np.all(err <= T.POSTURE_TOLERANCE + _EPS))
+    return posture_error(state, target_joints, scene) <= T.POSTURE_TOLERANCE + _EPS
 
 
 def reach_success(state: SimState, cube: str) -> bool:
