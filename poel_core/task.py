@@ -5,7 +5,7 @@ unless ``--task`` or a run's ``run.json`` names another) and passes
 ``task.scene`` to what needs it. A goal (an item of ``task.goals(scene)``)
 has ``name``, ``category`` (one of ``task.categories``), ``object``,
 ``description``, ``target_state(scene) -> SimState``, ``success(state, scene) -> bool`` and optionally
-``distance(state, scene) -> float`` (how far from success; evaluations record it where present).
+``distance``/``arm_distance(state, scene) -> float`` (how far from success, the arm's error; recorded if present).
 """
 
 from __future__ import annotations
