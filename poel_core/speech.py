@@ -8,9 +8,8 @@ from typing import Protocol, runtime_checkable
 
 from .records import Purpose, SceneObject
 
-#: The words of purpose sentences, from which offline recognisers build a grammar with the scene's words:
-#: frames, actions, verbs with a destination ("put ... in"), its prepositions, exclusions ("except"),
-#: and pronouns for a noun phrase said first ("the blue cube, pick it up").
+#: Words of purpose sentences, for offline recognisers' grammars with the scene's words: frames, actions, verbs
+#: with a destination ("put ... in"), places, exclusions, pronouns for a noun said first ("the cube, lift it").
 PURPOSE_VERBS = ("learn to", "")
 PURPOSE_ACTIONS = ("manipulate", "pick up", "lift", "push", "move", "grasp", "reach", "touch", "play with")
 PURPOSE_PLACEMENTS = ("put", "sort", "stack")
@@ -32,7 +31,9 @@ class SpeechToText(Protocol):
 
 
 def scene_vocabulary(objects: Sequence[SceneObject]) -> list[str]:
-    """Words a purpose about these objects is likely to use (colours, kinds, plurals)."""
+    """Words a purpose about these objects may use (colours, kinds, plurals), then the objects' names ("red cube").
+
+    The names let a grammar admit only the scene's colour-kind pairs: with no red box, "the red box" is no purpose."""
     words = [w for o in objects for w in (o.colour, o.kind, o.kind + ("es" if o.kind.endswith("x") else "s")) if w]
-    return list(dict.fromkeys([*words, "objects", "object", "things", "everything", "all", "the", "except", "not",
-                               "and"]))  # each word once, in first-seen order
+    words += ["objects", "object", "things", "everything", "all", "the", "except", "not", "and"]
+    return list(dict.fromkeys(words + [f"{o.colour} {o.kind}" for o in objects if o.colour and o.kind]))  # in order

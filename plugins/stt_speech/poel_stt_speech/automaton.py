@@ -20,7 +20,7 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-_TOKEN = re.compile(r"<[A-Za-z_]+>|[A-Za-z']+|[][()|*+]")
+_TOKEN = re.compile(r"<[A-Za-z0-9_]+>|[A-Za-z']+|[][()|*+]")
 
 
 class _NFA:

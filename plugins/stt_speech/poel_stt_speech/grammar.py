@@ -9,8 +9,10 @@ against this grammar. It is built from the flat vocabulary the core passes
 (:func:`poel_core.speech.scene_vocabulary`) and the core's purpose
 phrasings. Words are sorted into colours and singular/plural nouns, and
 the grammar keeps English number agreement ("the red cube", "blue
-objects", "the red and green cubes", never "blue object"): every rule that
-keeps a wrong sentence out also keeps the decoder from drifting into it.
+objects", "the red and green cubes", never "blue object") and, where the
+vocabulary names the scene's objects ("grey box"), each kind to its own
+colours (never "the red box" without a red box): every rule that keeps a
+wrong sentence out also keeps the decoder from drifting into it.
 
 Sentence shapes (square brackets optional)::
 
@@ -64,10 +66,22 @@ class Lexicon:
     colours: tuple[str, ...]
     singular: tuple[str, ...]
     plural: tuple[str, ...]
+    #: (colour, singular noun) of each object the vocabulary names ("red cube"); a noun named here takes only
+    #: its own colours, other nouns ("object", or every noun of a words-only vocabulary) take any colour.
+    pairs: tuple[tuple[str, str], ...] = ()
 
     @property
     def words(self) -> tuple[str, ...]:
         return self.colours + self.singular + self.plural
+
+    def colours_of(self, noun: str) -> tuple[str, ...]:
+        """The colours a singular noun may take: its objects' colours when the vocabulary names any, else all."""
+        own = tuple(c for c, n in self.pairs if n == noun)
+        return own or self.colours
+
+    def plural_of(self, noun: str) -> str | None:
+        """A singular noun's plural in this lexicon ("box" -> "boxes"), or None."""
+        return next((p for p in _plurals(noun) if p in self.plural), None)
 
 
 def words_of(text: str) -> list[str]:
@@ -97,7 +111,9 @@ def lexicon(vocabulary: Iterable[str], known: Callable[[str], bool] = lambda w: 
     for w in singular:
         if not any(form in plural for form in _plurals(w)):
             plural += [form for form in _plurals(w) if known(form)][:1]
-    return Lexicon(tuple(colours), tuple(singular), tuple(plural))
+    names = [words_of(phrase) for phrase in vocabulary]
+    pairs = [(n[0], n[1]) for n in names if len(n) == 2 and n[0] in colours and n[1] in singular]
+    return Lexicon(tuple(colours), tuple(singular), tuple(plural), tuple(dict.fromkeys(pairs)))
 
 
 def _alt(phrases: Sequence[str]) -> str:
@@ -127,8 +143,9 @@ def rules(lex: Lexicon, name: str = "purpose") -> dict[str, str]:
         "placefirst": f"<place> {lead}<placement> <objects>",
         "objects": "<np> (and <np>)*",
         "np": "<singular_np> | <plural_np> | <standalone>",
-        "singular_np": "<singular_det> [<colour>] <singular>",
-        "plural_np": "[<plural_det>] [<colour> (and <colour>)*] <plural>",
+        "singular_np": "<singular_det> <singular_nominal>",
+        "plural_np": "[<plural_det>] <plural_nominal>",
+        **_nominals(lex),
         "place": "<preposition> <np>",
         "exclusion": "<except> (<np> | <colour>)",
         "lead": _alt(LEADS),
@@ -141,9 +158,35 @@ def rules(lex: Lexicon, name: str = "purpose") -> dict[str, str]:
         "plural_det": _alt(PLURAL_DETERMINERS),
         "standalone": _alt(STANDALONE),
         "colour": _alt(lex.colours),
-        "singular": _alt(lex.singular),
-        "plural": _alt(lex.plural),
     }
+
+
+def _nominals(lex: Lexicon) -> dict[str, str]:
+    """Colour + noun rules that keep each noun to its own colours ("red cube", never "red box" without one).
+
+    Nouns that take the same colours share one rule pair: ``<colour_k>`` the
+    colours, ``[<colour_k>] (nouns)`` singular, ``[<colour_k> (and
+    <colour_k>)*] (plurals)`` plural, so "the red and green cubes" stays a
+    sentence and "the red and grey cubes" does not.
+    """
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for noun in lex.singular:
+        groups.setdefault(lex.colours_of(noun), []).append(noun)
+    table: dict[str, str] = {}
+    singular, plural = [], []
+    for k, (colours, nouns) in enumerate(groups.items()):
+        table[f"colour_{k}"] = _alt(colours)
+        singular.append(f"[<colour_{k}>] ({_alt(nouns)})")
+        plurals = [p for p in map(lex.plural_of, nouns) if p]
+        if plurals:
+            plural.append(f"[<colour_{k}> (and <colour_{k}>)*] ({_alt(plurals)})")
+    # plurals no singular owns ("scissors" in a vocabulary) take any colour
+    orphans = [p for p in lex.plural if p not in {lex.plural_of(n) for n in lex.singular}]
+    if orphans:
+        plural.append(f"[<colour> (and <colour>)*] ({_alt(orphans)})")
+    table["singular_nominal"] = " | ".join(singular)
+    table["plural_nominal"] = " | ".join(plural) or "<VOID>"
+    return table
 
 
 def jsgf(lex: Lexicon, name: str = "purpose") -> str:

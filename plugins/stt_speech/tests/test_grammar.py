@@ -24,6 +24,10 @@ REJECTED = [
     "the red cube",  # a noun phrase is not a purpose
     "onto a green box",
     "pick up the purple cube",  # not a colour of the scene
+    "reach the red box",  # a colour of the scene, but no box is red
+    "the red box, reach it",
+    "learn to manipulate red boxes",
+    "pick up the red and grey cubes",  # grey is a box's colour
     "learn to dance",
     "",
 ]
@@ -34,6 +38,14 @@ def test_lexicon_sorts_scene_words():
     assert {"cube", "box", "object"} <= set(LEX.singular)
     assert {"cubes", "boxes", "objects"} <= set(LEX.plural)
     assert not {"the", "all", "except", "and"} & set(LEX.words)  # function words are the grammar's own
+
+
+def test_lexicon_keeps_each_named_kind_to_its_own_colours():
+    assert set(LEX.pairs) == {("red", "cube"), ("green", "cube"), ("blue", "cube"), ("brown", "box"), ("grey", "box")}
+    assert LEX.colours_of("box") == ("brown", "grey") and LEX.colours_of("object") == LEX.colours
+    words_only = lexicon(["red", "cube", "box"])  # a vocabulary without names: every noun takes every colour
+    assert words_only.pairs == ()
+    assert WordDFA.compile(rules(words_only), "purpose").accepts(words_of("reach the red box"))
 
 
 def test_lexicon_adds_regular_plurals_and_drops_unknown_words():

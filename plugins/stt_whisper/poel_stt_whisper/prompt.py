@@ -41,15 +41,17 @@ def _join(words: Sequence[str], last: str = "and") -> str:
 
 
 def object_phrases(vocabulary: Sequence[str]) -> list[str]:
-    """'the red cube', 'the brown box' ...: each colour with its kind, read from the vocabulary's order.
+    """'the red cube', 'the brown box' ...: each colour with its kind.
 
-    :func:`poel_core.speech.scene_vocabulary` lists each object's colour
-    and then its kind unless that kind was listed already, so a colour
-    belongs to the kind after it or, when another colour or nothing
+    :func:`poel_core.speech.scene_vocabulary` names each object ("red
+    cube"); a vocabulary of words alone is read by its order, a colour
+    belonging to the kind after it or, when another colour or nothing
     follows, to the kind before it. A wrong pairing only costs a less apt
     prompt, never a wrong answer: the words are the same.
     """
     lex = lexicon(vocabulary)
+    if lex.pairs:
+        return list(dict.fromkeys(f"the {colour} {kind}" for colour, kind in lex.pairs))
     kinds = [w for w in lex.singular if w not in ("object", "thing", "one")]
     words = [w for w in vocabulary if w in lex.colours or w in kinds]
     phrases = []

@@ -89,13 +89,9 @@ def test_a_misheard_exclusion_is_repaired_by_the_scene_grammar(whisper, say):
     assert 0.0 < got.confidence < 1.0
 
 
-# On a machine set up on 2026-12-18 Whisper's beam for this clip holds "The red box, reach it." at -0.338
-# and "The grey box, reach it." at -0.343 nats per token (a 0.005 tie, flipped by the packages or
-# espeak-ng; it fails the same way on earlier commits), and the scene grammar accepts "red box" although
-# the scene has no red box. The fix is a scene-exact grammar (only colour-kind pairs of scene objects);
-# until then this runs and reports, not strict, so it shows XPASS where the tie goes the other way.
-@pytest.mark.xfail(strict=False, reason="near-tie in the beam; the scene grammar accepts colour-kind pairs "
-                   "that name no scene object ('red box')")
+# Whisper's beam for this clip can hold "The red box, reach it." a hair above "The grey box, reach it."
+# (-0.338 vs -0.343 nats per token on one machine): the scene has no red box, so the scene-exact grammar
+# refuses the first and the beam's grammar sentence is the grey box either way.
 def test_a_grammar_sentence_of_the_beam_replaces_a_near_miss(whisper, say):
     clip = say("the grey box, reach it", KLATT)
     alone = create("speech", "whisper", grammar=False).transcribe(clip).text
