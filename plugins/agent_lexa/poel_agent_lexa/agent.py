@@ -85,6 +85,7 @@ class LexaAgent:
         _check_rates(cfg)
         self.cfg, self.spec = cfg, spec
         self.batch, self.length = config["replay"]["batch"], config["replay"]["length"]
+        self.moving = float(config["replay"].get("moving", 0.0))  # windows around a cube's move (replay.py)
         if device.startswith("cuda") and not torch.cuda.is_available():
             raise ConfigError("--device cuda asked for, but torch sees no CUDA device", "use --device cpu")
         self.device = torch.device(device)
@@ -205,7 +206,8 @@ class LexaAgent:
 
     # ------------------------------------------------------------------ learning
     def _batch(self, replay: Any) -> dict[str, torch.Tensor]:
-        data = replay.sample(self.batch, self.length, self.rng)
+        data = replay.sample(self.batch, self.length, self.rng, moving=self.moving) if self.moving else \
+            replay.sample(self.batch, self.length, self.rng)  # any replay with sample(batch, length, rng)
         out = {}
         for k, v in data.items():
             t = torch.as_tensor(np.ascontiguousarray(v), device=self.device)
@@ -222,18 +224,26 @@ class LexaAgent:
     def update(self, replay: Any, context: RewardContext | None = None) -> dict[str, float]:
         return self.update_on(self._batch(replay), context or RewardContext())
 
-    def update_on(self, batch: Mapping[str, torch.Tensor], context: RewardContext) -> dict[str, float]:
-        """One full update on a (B, T) batch of tensors."""
-        m = self.cfg["model"]
+    def train_model(self, batch: Mapping[str, torch.Tensor]) -> tuple[dict[str, float], State, torch.Tensor]:
+        """One world-model step on a (B, T) batch: its metrics, the posterior and the embeddings (detached).
+
+        The first part of every update; ``poel model-fit`` calls it alone to
+        train a model on a finished run's data.
+        """
         with self._autocast():
             wm_loss, post, embed, metrics = self.wm.loss(batch)
         self.wm_opt.zero_grad(set_to_none=True)
         wm_loss.backward()
-        metrics["wm/grad_norm"] = nn.utils.clip_grad_norm_(self.wm.parameters(), m["clip"], foreach=self.fast or None)
+        clip = self.cfg["model"]["clip"]
+        metrics["wm/grad_norm"] = nn.utils.clip_grad_norm_(self.wm.parameters(), clip, foreach=self.fast or None)
         self.wm_opt.step()
         out = dict(zip(metrics, torch.stack([v.float() for v in metrics.values()]).tolist(), strict=True))
-        post = {k: v.detach().float() for k, v in post.items()}
-        embed = embed.detach().float()
+        return out, {k: v.detach().float() for k, v in post.items()}, embed.detach().float()
+
+    def update_on(self, batch: Mapping[str, torch.Tensor], context: RewardContext) -> dict[str, float]:
+        """One full update on a (B, T) batch of tensors."""
+        m = self.cfg["model"]
+        out, post, embed = self.train_model(batch)
         real = dict(batch) | {"features": RSSM.feat(post), "stoch": post["stoch"]}
         for term in self.terms.values():
             if getattr(term, "learned", False):

@@ -41,3 +41,8 @@ def poel_commands(register):
 
     register("probe", "a trained agent inside its world model: purpose heads vs true labels, imagined approach "
              "to the relevant objects, disagreement near and away from them", probe.configure, probe.run)
+
+    from . import model_fit
+
+    register("model-fit", "train a fresh world model on a run's data (with --set overrides) and measure whether it "
+             "predicts a pushed cube's move on held-out episodes", model_fit.configure, model_fit.run)

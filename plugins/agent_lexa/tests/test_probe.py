@@ -105,3 +105,48 @@ def test_probe_measures_whether_the_model_predicts_a_moved_cube(poel_run, tmp_pa
                                                           "ee_open_loop_error_m"))
     assert np.isfinite(m["fraction_of_move"])
     assert m["still_posterior_error_m"] >= 0  # the control: windows of the run in which no cube moved
+
+
+def _with_moved_episodes(poel_run, tmp_path, copies: int = 12):
+    """A copy of the run whose replay gains ``copies`` episodes, every other one with the blue cube sliding."""
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(poel_run, run)
+    last = sorted(p for p in (run / "replay").glob("ep_*") if p.is_dir())[-1]
+    for i in range(copies):
+        copy = run / "replay" / f"{last.name}_{i:02d}"
+        shutil.copytree(last, copy)
+        if i % 2:
+            pos = np.load(copy / "object_positions.npy")
+            pos[:, 2, 0] += np.linspace(0.0, 0.1, len(pos))
+            np.save(copy / "object_positions.npy", pos)
+    return run
+
+
+def test_model_fit_trains_a_fresh_model_and_measures_held_out_pushes(poel_run, tmp_path):
+    run = _with_moved_episodes(poel_run, tmp_path)
+    out = subprocess.run([*POEL, "model-fit", str(run), "--updates", "6", "--every", "3", "--set",
+                          "replay.moving=0.5", "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["moving"] == 0.5 and res["overrides"] == ["replay.moving=0.5"]
+    assert res["heldout_episodes"] >= 1 and res["train_episodes"] > res["heldout_episodes"]
+    assert [r["updates"] for r in res["rows"]] == [3, 6]
+    for r in res["rows"]:
+        assert r["train_recon"] > 0 and r["heldout_recon"] > 0
+        assert r["cube_windows"] >= 1 and r["cube_moved_m"] > 0.02  # the held-out episodes' slides
+        assert np.isfinite(r["cube_open_loop_error_m"]) and np.isfinite(r["cube_fraction_of_move"])
+    table = subprocess.run([*POEL, "model-fit", str(run), "--updates", "2", "--every", "2"], capture_output=True,
+                           text=True, timeout=300)
+    assert table.returncode == 0 and "open-loop m" in table.stdout
+
+
+def test_model_fit_refuses_a_bad_override_with_exit_2(poel_run, tmp_path):
+    run = _with_moved_episodes(poel_run, tmp_path, copies=2)
+    bad = subprocess.run([*POEL, "model-fit", str(run), "--set", "replay.moving=2"], capture_output=True, text=True,
+                         timeout=300)
+    assert bad.returncode == 2 and "replay.moving" in bad.stderr
+    typo = subprocess.run([*POEL, "model-fit", str(run), "--set", "replay.movin=0.2"], capture_output=True,
+                          text=True, timeout=300)
+    assert typo.returncode == 2 and "replay.moving" in typo.stderr  # "did you mean"

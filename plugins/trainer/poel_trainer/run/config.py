@@ -2,7 +2,7 @@
 
 A preset is plain data: ``env`` (observation mode, episode length, episode
 start), ``run`` (prefill, update and evaluation schedule), ``replay``
-(capacity, batch shape) and ``agent`` (whatever the agent plugin reads).
+(capacity, batch shape, the share of windows around an object's move) and ``agent`` (whatever the agent plugin reads).
 Agent plugins build their presets from :func:`base_config` and publish them
 in their record (``AgentBackend.presets``); ``--set key=value`` overrides any key.
 """
@@ -29,7 +29,7 @@ _BASE: dict[str, dict[str, Any]] = {
         "run": {"steps": 60, "prefill": 40, "pretrain": 2, "train_every": 10, "eval_every": 0, "eval_episodes": 1,
                 "eval_goals": [], "checkpoint_every": 40, "log_every": 20,
                 "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
-        "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10},
+        "replay": {"capacity": 100_000, "on_disk": False, "batch": 4, "length": 10, "moving": 0.0},
     },
     # cpu: one 32 x 24 update every 10 env steps: LEXA's replay ratio (replayed steps per env step) with
     # half its gradient steps. An update is bound by the number of small operations, not by the rows,
@@ -44,14 +44,14 @@ _BASE: dict[str, dict[str, Any]] = {
         "run": {"steps": 100_000, "prefill": 1000, "pretrain": 100, "train_every": 10, "eval_every": 10_000,
                 "eval_episodes": 3, "eval_goals": [], "checkpoint_every": 2000, "log_every": 250,
                 "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 32, "length": 24, "moving": 0.0},
     },
     "paper": {
         "env": {"obs_mode": "pixels", "episode_length": 150, "action_repeat": 1, "init": "home"},
         "run": {"steps": 1_000_000, "prefill": 2500, "pretrain": 100, "train_every": 5, "eval_every": 50_000,
                 "eval_episodes": 1, "eval_goals": [], "checkpoint_every": 10_000, "log_every": 1000,
                 "keep_checkpoints": 2, "keep_every": 0, "time_limit": 0},
-        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 45, "length": 50},
+        "replay": {"capacity": 1_000_000, "on_disk": False, "batch": 45, "length": 50, "moving": 0.0},
     },
 }
 
@@ -91,6 +91,27 @@ def resolve_config(agent: str, preset: str, overrides: Iterable[str] = ()) -> di
     return cfg
 
 
+def with_added_keys(agent: str, cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """A recorded run's config plus the keys its agent's presets gained since, at their default (a fresh copy).
+
+    A key added to a preset keeps the old behaviour as its default, so the
+    old run's config means the same with it, and ``--set`` can then reach
+    the new key (``replay.moving`` on a run recorded before it existed).
+    Keys whose default differs between presets are left out.
+    """
+    out = copy.deepcopy(dict(cfg))
+    have = flatten(out)
+    flats = [flatten(p) for p in agent_presets(agent).values()]
+    for key, value in flats[0].items():
+        if key not in have and all(key in f and f[key] == value for f in flats[1:]):
+            node = out
+            *parents, leaf = key.split(".")
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[leaf] = copy.deepcopy(value)
+    return out
+
+
 def validate(cfg: Mapping[str, Any]) -> None:
     """Cross-key checks that a typo-free config can still fail."""
     env, run, replay = cfg["env"], cfg["run"], cfg["replay"]
@@ -114,6 +135,9 @@ def validate(cfg: Mapping[str, Any]) -> None:
     if replay["length"] < 2:
         raise ConfigError(f"replay.length must be at least 2 (a step and its successor), got {replay['length']}",
                           "set replay.length=24, say")
+    if not 0.0 <= replay.get("moving", 0.0) <= 1.0:
+        raise ConfigError(f"replay.moving must be a fraction in [0, 1], got {replay['moving']}",
+                          "set replay.moving=0.25 (a quarter of each batch around a cube's move), or 0 for uniform")
     if replay["capacity"] < replay["length"]:
         raise ConfigError(f"replay.capacity {replay['capacity']} holds less than one window", "raise replay.capacity")
 

@@ -6,7 +6,8 @@ written under a temporary name and renamed, so a killed run never leaves a
 half chunk. With ``on_disk=True`` the chunks are memory-mapped instead of
 loaded, so a million 64x64x3 steps (about 12.3 GB) need not fit in RAM.
 Sampling draws (B, T) windows uniformly over every valid start in every
-stored episode.
+stored episode; ``moving`` > 0 draws that fraction of them around steps in
+which an object moved instead (see :meth:`Replay.sample`).
 
 Step fields (per step ``t``): the observation keys, ``action`` (the action
 that led to observation t, zeros at the reset), ``is_first``, ``explore``
@@ -27,6 +28,19 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
+#: An object moved at step t when its centre went further than this (m) from step t - 1.
+MOTION_STEP = 0.002
+
+
+def motion_steps(episode: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Steps t (>= 1, not an episode's first) at which some object moved more than ``MOTION_STEP``."""
+    pos = episode.get("object_positions")  # (T, N, 3)
+    if pos is None or len(pos) < 2 or pos.shape[1] == 0:
+        return np.zeros(0, dtype=np.int64)
+    step = np.linalg.norm(np.diff(np.asarray(pos), axis=0), axis=-1).max(-1)  # (T - 1,)
+    t = np.nonzero(step > MOTION_STEP)[0] + 1
+    return t[~np.asarray(episode["is_first"])[t].astype(bool)]
+
 
 class Replay:
     """Finished episodes plus the one being collected."""
@@ -38,8 +52,18 @@ class Replay:
         self.episodes: OrderedDict[int, dict[str, np.ndarray]] = OrderedDict()
         self.next_id = 0
         self._current: list[Mapping[str, np.ndarray]] = []
+        self._motion_cache: dict[int, np.ndarray] = {}  # episode id -> its motion steps
         if self.directory is not None:
             self.directory.mkdir(parents=True, exist_ok=True)
+
+    @classmethod
+    def of(cls, episodes: Iterable[Mapping[str, np.ndarray]], capacity: int) -> Replay:
+        """An in-memory replay of finished episodes' chunks (tools that train on a finished run's data)."""
+        replay = cls(None, capacity)
+        for chunk in episodes:
+            replay._current = [{k: v[t] for k, v in chunk.items()} for t in range(len(chunk["is_first"]))]
+            replay.end_episode()
+        return replay
 
     # ------------------------------------------------------------------ filling
     def add(self, step: Mapping[str, np.ndarray]) -> None:
@@ -109,6 +133,7 @@ class Replay:
             raise PoelError(f"replay chunks {missing[:5]} recorded in the checkpoint are missing",
                             "the run directory was modified; start a new run with another --logdir")
         self.episodes = OrderedDict((i, self._read(i)) for i in ids)
+        self._motion_cache = {}  # a pruned id may be written again with other steps
         self.next_id = int(state["next_id"])  # type: ignore[arg-type]
         self._current = []
         if prune:
@@ -139,18 +164,57 @@ class Replay:
         n = self.num_steps
         return sum(v.nbytes for e in self.episodes.values() for v in e.values()) / n if n else 0.0
 
-    def sample(self, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """``batch`` windows of ``length`` consecutive steps: every field (B, T, ...)."""
-        eps = [e for e in self.episodes.values() if len(e["is_first"]) >= length]
+    def sample(self, batch: int, length: int, rng: np.random.Generator, moving: float = 0.0) -> dict[str, np.ndarray]:
+        """``batch`` windows of ``length`` consecutive steps: every field (B, T, ...).
+
+        ``moving`` (``replay.moving``): the fraction of the windows drawn
+        around a step in which an object moved (a step chosen uniformly over
+        all such steps, the window's start uniformly among those that hold
+        it and the step before it). An object moves in a few percent of the
+        steps, so a model trained on uniform windows can leave a pushed cube
+        where it was at little cost; 0 (the default) draws every window
+        uniformly, with the same random numbers as before the option. When no
+        object has moved yet, every window is uniform.
+        """
+        ids = [i for i, e in self.episodes.items() if len(e["is_first"]) >= length]
+        eps = [self.episodes[i] for i in ids]
         if not eps:
             raise PoelError(f"no stored episode has {length} steps yet", "raise run.prefill or lower replay.length")
+        if not 0.0 <= moving <= 1.0:
+            raise PoelError(f"replay.moving must be a fraction in [0, 1], got {moving}", "set replay.moving=0.25, say")
+        n_moving = int(round(batch * moving)) if length > 1 else 0
+        picks = self._moving_starts(eps, ids, length, n_moving, rng) if n_moving else []
         starts = np.array([len(e["is_first"]) - length + 1 for e in eps])
-        flat = rng.integers(0, starts.sum(), size=batch)
+        flat = rng.integers(0, starts.sum(), size=batch - len(picks))
         which = np.searchsorted(np.cumsum(starts), flat, side="right")
         offset = flat - np.concatenate([[0], np.cumsum(starts)[:-1]])[which]
+        picks += list(zip(which.tolist(), offset.tolist(), strict=True))
         keys = eps[0].keys()
-        return {k: np.stack([np.asarray(eps[w][k][o:o + length]) for w, o in zip(which, offset, strict=True)])
-                for k in keys}
+        return {k: np.stack([np.asarray(eps[w][k][o:o + length]) for w, o in picks]) for k in keys}
+
+    def _moving_starts(self, eps: list[dict[str, np.ndarray]], ids: list[int], length: int, n: int,
+                       rng: np.random.Generator) -> list[tuple[int, int]]:
+        """``n`` (episode index, start) pairs of windows that hold a motion step and the step before it."""
+        steps = [self._motion(i, e) for i, e in zip(ids, eps, strict=True)]
+        counts = np.cumsum([len(s) for s in steps])
+        if not counts[-1]:
+            return []
+        flat = rng.integers(0, counts[-1], size=n)
+        which = np.searchsorted(counts, flat, side="right")
+        picks = []
+        for w, f in zip(which.tolist(), (flat - np.concatenate([[0], counts[:-1]])[which]).tolist(), strict=True):
+            t = int(steps[w][f])
+            low, high = max(0, t - length + 1), min(t - 1, len(eps[w]["is_first"]) - length)
+            picks.append((w, int(rng.integers(low, high + 1))))
+        return picks
+
+    def _motion(self, eid: int, episode: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Episode ``eid``'s motion steps, computed once (a stored chunk never changes)."""
+        if eid not in self._motion_cache:
+            if len(self._motion_cache) > len(self.episodes):  # forget evicted episodes
+                self._motion_cache = {i: v for i, v in self._motion_cache.items() if i in self.episodes}
+            self._motion_cache[eid] = motion_steps(episode)
+        return self._motion_cache[eid]
 
     def sample_frames(self, n: int, rng: np.random.Generator, keys: Iterable[str]) -> dict[str, np.ndarray]:
         """``n`` single steps (fields ``keys``, each (n, ...)), uniformly over stored steps."""
