@@ -17,7 +17,7 @@ answers for where the cube is at the last step:
 ``fraction_of_move`` is the open-loop displacement projected on the true
 one, divided by its length (1: the whole push predicted, 0: the cube kept
 still). The end effector's open-loop error over the same windows is given
-beside it, for scale, and the control: the posterior's error for cubes in
+beside it, with how far the end effector really moved, for scale, and the control: the posterior's error for cubes in
 windows where none moved. A window can also hold a cube that fell or was put
 back on the table (the env resets cubes that leave it); those are moves too,
 and the model should see them in its posterior.
@@ -100,6 +100,7 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
             "open_loop_error_m": med(np.linalg.norm(open_xy - last, axis=-1)),
             "fraction_of_move": med(fraction),
             "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1)),
+            "ee_moved_m": med(np.linalg.norm(ee_true - data["ee_position"][:, 0], axis=-1)),  # its error's scale
             "still_posterior_error_m": _still_error(agent, still, still_which, cube_slice)}
 
 

@@ -102,7 +102,7 @@ def test_probe_measures_whether_the_model_predicts_a_moved_cube(poel_run, tmp_pa
     m = json.loads(out.stdout)["cube_motion"]
     assert m["windows"] >= 1 and m["moved_m"] > 0.02
     assert all(np.isfinite(m[k]) and m[k] >= 0 for k in ("open_loop_error_m", "posterior_error_m",
-                                                          "ee_open_loop_error_m"))
+                                                          "ee_open_loop_error_m", "ee_moved_m"))
     assert np.isfinite(m["fraction_of_move"])
     assert m["still_posterior_error_m"] >= 0  # the control: windows of the run in which no cube moved
 
