@@ -44,6 +44,7 @@ COLOURS = frozenset(
 )
 #: Nouns every purpose may use, whatever the scene: (singular, plural).
 GENERIC_NOUNS = (("object", "objects"), ("thing", "things"), ("one", "ones"))
+GENERIC_SINGULAR = frozenset(s for s, _ in GENERIC_NOUNS)  # "a red object" fits any scene with a red thing
 #: Whole noun phrases that need no noun ("learn to grasp everything").
 STANDALONE = ("everything", "anything")
 #: Determiners by number; "every" and "both" are left out: "every thing" and "both" are heard
@@ -76,7 +77,7 @@ class Lexicon:
 
     def colours_of(self, noun: str) -> tuple[str, ...]:
         """The colours a singular noun may take: its objects' colours when the vocabulary names any, else all."""
-        own = tuple(c for c, n in self.pairs if n == noun)
+        own = tuple(c for c, n in self.pairs if n == noun and noun not in GENERIC_SINGULAR)
         return own or self.colours
 
     def plural_of(self, noun: str) -> str | None:

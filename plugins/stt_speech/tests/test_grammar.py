@@ -46,6 +46,8 @@ def test_lexicon_keeps_each_named_kind_to_its_own_colours():
     words_only = lexicon(["red", "cube", "box"])  # a vocabulary without names: every noun takes every colour
     assert words_only.pairs == ()
     assert WordDFA.compile(rules(words_only), "purpose").accepts(words_of("reach the red box"))
+    odd = lexicon(["red", "object", "blue", "cube", "red object", "blue cube"])  # an object whose kind is "object"
+    assert odd.colours_of("object") == ("red", "blue")  # a generic noun still takes every colour
 
 
 def test_lexicon_adds_regular_plurals_and_drops_unknown_words():
