@@ -18,6 +18,7 @@ so the joint and the one-at-a-time path compute the same numbers.
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -52,13 +53,33 @@ def frozen(*modules: nn.Module) -> Iterator[None]:
 
 
 def lambda_return(reward: torch.Tensor, value: torch.Tensor, gamma: float, lam: float) -> torch.Tensor:
-    """TD(lambda) targets R_t, t < H, from rewards (H, N) of states 1..H and values (H + 1, N) of states 0..H."""
+    """TD(lambda) targets R_t, t < H, from rewards (H, N) of states 1..H and values (H + 1, N) of states 0..H.
+
+    The recursion R_t = b_t + gamma lam R_{t+1}, b_t = r_t + gamma (1 - lam) v_{t+1}, R_H = v_H,
+    is linear, so the fast path (``FREEZE``) solves it as one (H, H + 1) matrix product:
+    R = L [b; v_H] with L[t, k] = (gamma lam)^(k - t) for k >= t (k = H weighs v_H). The loop of the reference
+    path is 2 H small ops forward and more backward; the product is a handful, the same
+    numbers up to fp32 summation order.
+    """
+    if FREEZE:
+        b = torch.cat([reward + gamma * (1 - lam) * value[1:], value[-1:]]).float()  # (H + 1, N)
+        with torch.autocast(b.device.type, enabled=False):  # fp32 weights: (gamma lam)^k would round in bf16
+            return _lambda_matrix(reward.shape[0], gamma, lam, b.device) @ b  # (H, H + 1) @ (H + 1, N)
     last = value[-1]
     out = []
     for t in reversed(range(reward.shape[0])):
         last = reward[t] + gamma * ((1 - lam) * value[t + 1] + lam * last)
         out.append(last)
     return torch.stack(out[::-1])  # (H, N)
+
+
+@functools.lru_cache(maxsize=16)
+def _lambda_matrix(horizon: int, gamma: float, lam: float, device: torch.device) -> torch.Tensor:
+    """L (H, H + 1): L[t, k] = (gamma lam)^(k - t) for k >= t, else 0 (column H weighs v_H). Never written to."""
+    t = torch.arange(horizon, dtype=torch.float64)[:, None]
+    k = torch.arange(horizon + 1, dtype=torch.float64)[None]
+    out = torch.where(k >= t, (gamma * lam) ** (k - t).clamp(min=0), torch.zeros((), dtype=torch.float64))
+    return out.to(dtype=torch.float32, device=device)
 
 
 #: ``return_norm`` choices: none (the actor maximises the returns as they are) | percentile (see ReturnScale).

@@ -1,7 +1,8 @@
 """``poel bench agent``: how fast LEXA updates and imagines, how fast a run goes, what memory it takes.
 
 Numbers: world-model update time, full update time (world model, ensemble,
-explorer, achiever, distance net), imagined steps per second, env steps per
+explorer, achiever, distance net) and its count of ATen operations (the
+load-independent measure of a dispatch-bound update), imagined steps per second, env steps per
 second of a whole run (env step + acting + the update share of every
 ``run.train_every`` steps), peak memory and replay bytes per stored step
 (measured on a real episode, with the projection to one million steps).
@@ -155,6 +156,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
 
     from .agent import LexaAgent
     from .memory import keep_freed_memory
+    from .op_count import count_ops
 
     preset = resolve_config("lexa", args.config, args.set)
     args.batch = args.batch or int(preset["replay"]["batch"])
@@ -208,6 +210,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         agent.set_fast(False)
         naive = full()
         result["reference_full_update_s"] = _median_time(full, args.repeats)
+        result["reference_full_update_ops"] = count_ops(full)[0]
         agent.precision = precision
     result["keep_freed_memory"] = keep_memory and args.device == "cpu" and keep_freed_memory()
     agent.set_fast(True)
@@ -216,6 +219,7 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     result["wm_update_s"] = _median_time(wm_only, args.repeats)
     agent.load_state_dict(state0)
     result["full_update_s"] = _median_time(full, args.repeats)
+    result["full_update_ops"] = count_ops(full)[0]  # ATen ops per update, forward and backward: load-independent
     imagine()
     result["imagined_steps_per_s"] = imagine.steps / imagine.seconds  # type: ignore[attr-defined]
     if args.compare:

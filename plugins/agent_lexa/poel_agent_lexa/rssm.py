@@ -120,6 +120,10 @@ class RSSM(nn.Module):
         all T at once (the first layers are linear in the concatenated input), and the
         reset masks are applied only at steps where some window starts an episode
         (one check for the batch; replay windows start episodes only at t = 0).
+        The prior's head, ``img_out`` (B, T, D) -> (B, T, 2S), feeds nothing inside the
+        loop (the next step starts from the posterior), so it runs once on the stacked
+        deterministic states after the loop; its standard normals are still drawn at
+        their step, before the posterior's, so both paths consume the same numbers.
         """
         t = embed.shape[1]
         s, d = self.stoch, self.deter
@@ -130,23 +134,23 @@ class RSSM(nn.Module):
         act_part = F.linear(action, w_in[:, s:], self.img_in.bias)  # (B, T, H)
         emb_part = F.linear(embed, w_post[:, d:], self.obs_out[0].bias)  # (B, T, H)
         w_in_s, w_post_d = w_in[:, :s], w_post[:, :d]
-        posts, priors = [], []
+        posts, prior_noise = [], []
         for i in range(t):
             if i in reset_at:
                 k = keep[:, i].unsqueeze(-1)  # (B, 1)
                 state = {key: v * k for key, v in state.items()}
             x = F.elu(torch.addmm(act_part[:, i], state["stoch"], w_in_s.t()))
             deter = self.cell(x, state["deter"])
-            mean, std = _gaussian(self.img_out(deter))
-            prior = {"mean": mean, "std": std, "stoch": mean + std * torch.randn_like(std), "deter": deter}
             h = F.elu(torch.addmm(emb_part[:, i], deter, w_post_d.t()))
             mean, std = _gaussian(self.obs_out[2](h))
+            prior_noise.append(torch.randn_like(std))  # the prior's draw comes first, as in obs_step
             post = {"mean": mean, "std": std, "stoch": mean + std * torch.randn_like(std), "deter": deter}
             posts.append(post)
-            priors.append(prior)
             state = post
-        stack = lambda xs: {k: torch.stack([x[k] for x in xs], 1) for k in xs[0]}  # noqa: E731
-        return stack(posts), stack(priors)
+        post = {k: torch.stack([x[k] for x in posts], 1) for k in posts[0]}  # (B, T, ...)
+        mean, std = _gaussian(self.img_out(post["deter"]))  # (B, T, S) each
+        prior = {"mean": mean, "std": std, "stoch": mean + std * torch.stack(prior_noise, 1), "deter": post["deter"]}
+        return post, prior
 
     @staticmethod
     def kl(post: State, prior: State, balance: float = 0.8, free: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:

@@ -57,6 +57,33 @@ def test_bench_agent_reports_equal_losses_and_every_figure():
     assert result["run_speedup"] == pytest.approx(result["run_env_steps_per_s"]
                                                   / result["reference_run_env_steps_per_s"])
     assert 0 < result["run_fraction_of_env_speed"] < 1
+    assert 0 < result["full_update_ops"] < result["reference_full_update_ops"]  # the fast path dispatches fewer ops
+
+
+def test_lambda_return_as_one_product_equals_the_recursion():
+    from poel_agent_lexa import behavior
+
+    g = torch.Generator().manual_seed(0)
+    reward, value = torch.randn(15, 7, generator=g), torch.randn(16, 7, generator=g)
+    try:
+        behavior.FREEZE = False
+        loop = behavior.lambda_return(reward, value, 0.95, 0.9)
+        behavior.FREEZE = True
+        product = behavior.lambda_return(reward, value, 0.95, 0.9)
+    finally:
+        behavior.FREEZE = True
+    assert torch.allclose(product, loop, atol=1e-5)
+    # the last target bootstraps from the last value: R_{H-1} = r + gamma ((1 - lam) v_H + lam v_H)
+    assert torch.allclose(product[-1], reward[-1] + 0.95 * value[-1], atol=1e-6)
+
+
+def test_op_counter_counts_forward_and_backward_operations():
+    from poel_agent_lexa.op_count import count_ops
+
+    x = torch.randn(4, 3, requires_grad=True)
+    forward, _ = count_ops(lambda: (x * 2).sum())
+    both, _ = count_ops(lambda: (x * 2).sum().backward())
+    assert forward >= 2 and both > forward
 
 
 def test_native_bf16_is_read_from_the_cpu_flags_not_from_onednn():
