@@ -126,16 +126,20 @@ class LexaAgent:
         """Choose the fast path or the plain reference path (``agent.fast``); both compute the same losses.
 
         The layer-level switches (``behavior.FREEZE``, ``nets.CHANNELS_LAST``,
-        ``nets.DECONV_AS_MATMUL``, ``rssm.FAST``) are module flags, so the
-        choice holds for every LEXA agent of the process.
+        ``nets.DECONV_AS_MATMUL``, ``nets.EXP_ELU``, ``rssm.FAST``) are module
+        flags, so the choice holds for every LEXA agent of the process. The
+        reward terms' ``nn.ELU`` layers become the agent's switchable ELU.
         """
         from . import behavior, nets, rssm
 
         self.fast = bool(fast)
-        behavior.FREEZE = nets.CHANNELS_LAST = nets.DECONV_AS_MATMUL = rssm.FAST = self.fast
+        behavior.FREEZE = nets.CHANNELS_LAST = nets.DECONV_AS_MATMUL = nets.EXP_ELU = rssm.FAST = self.fast
         optimizers = [self.wm_opt, self.distance.opt]
         optimizers += [o for ac in (self.explorer, self.achiever) for o in (ac.actor_opt, ac.value_opt)]
         for term in self.terms.values():
+            for module in (term, getattr(term, "net", None)):
+                if isinstance(module, nn.Module):
+                    nets.use_exp_elu(module)
             net = getattr(term, "net", None)
             if net is not None and hasattr(net, "naive"):
                 net.naive = not self.fast

@@ -12,6 +12,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from .nets import ELU, elu
+
 State = dict[str, torch.Tensor]
 
 #: False: the plain reference (per-step input projections, masks applied at every step, three-op GRU blend).
@@ -51,8 +53,8 @@ class RSSM(nn.Module):
         self.stoch, self.deter = stoch, deter
         self.img_in = nn.Linear(stoch + action_dim, hidden)
         self.cell = LayerNormGRUCell(hidden, deter)
-        self.img_out = nn.Sequential(nn.Linear(deter, hidden), nn.ELU(), nn.Linear(hidden, 2 * stoch))
-        self.obs_out = nn.Sequential(nn.Linear(deter + embed_dim, hidden), nn.ELU(), nn.Linear(hidden, 2 * stoch))
+        self.img_out = nn.Sequential(nn.Linear(deter, hidden), ELU(), nn.Linear(hidden, 2 * stoch))
+        self.obs_out = nn.Sequential(nn.Linear(deter + embed_dim, hidden), ELU(), nn.Linear(hidden, 2 * stoch))
 
     @property
     def feat_dim(self) -> int:
@@ -72,7 +74,7 @@ class RSSM(nn.Module):
 
         ``noise`` (N, S): the standard normal draw of the sample, when the caller drew it beforehand.
         """
-        x = F.elu(self.img_in(torch.cat([prev["stoch"], action], -1)))
+        x = elu(self.img_in(torch.cat([prev["stoch"], action], -1)))
         deter = self.cell(x, prev["deter"])
         mean, std = _gaussian(self.img_out(deter))
         if not sample:
@@ -139,9 +141,9 @@ class RSSM(nn.Module):
             if i in reset_at:
                 k = keep[:, i].unsqueeze(-1)  # (B, 1)
                 state = {key: v * k for key, v in state.items()}
-            x = F.elu(torch.addmm(act_part[:, i], state["stoch"], w_in_s.t()))
+            x = elu(torch.addmm(act_part[:, i], state["stoch"], w_in_s.t()))
             deter = self.cell(x, state["deter"])
-            h = F.elu(torch.addmm(emb_part[:, i], deter, w_post_d.t()))
+            h = elu(torch.addmm(emb_part[:, i], deter, w_post_d.t()))
             mean, std = _gaussian(self.obs_out[2](h))
             prior_noise.append(torch.randn_like(std))  # the prior's draw comes first, as in obs_step
             post = {"mean": mean, "std": std, "stoch": mean + std * torch.randn_like(std), "deter": deter}

@@ -160,3 +160,34 @@ def test_joint_imagination_gives_each_actor_only_its_own_gradient():
     explorer_traj["feat"].sum().backward()
     assert all(p.grad is None or not p.grad.any() for p in agent.achiever.actor.parameters())
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.explorer.actor.parameters())
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.bfloat16])
+def test_exp_elu_matches_torch_elu_in_value_and_gradient(dtype):
+    from poel_agent_lexa import nets
+    from torch.nn import functional as F
+
+    x = (torch.randn(300, 64, generator=torch.Generator().manual_seed(0)) * 4).to(dtype)
+    x[0, :3] = torch.tensor([0.0, -1e-6, 1e-6])
+    ours, ref = x.clone().requires_grad_(True), x.clone().requires_grad_(True)
+    tol = 1e-6 if dtype == torch.float32 else 1e-2
+    assert torch.allclose(nets._ExpELU.apply(ours), F.elu(ref), atol=tol, rtol=tol)
+    grad = torch.randn(300, 64).to(dtype)
+    nets._ExpELU.apply(ours).backward(grad)
+    F.elu(ref).backward(grad)
+    assert torch.allclose(ours.grad, ref.grad, atol=tol, rtol=tol)
+    assert torch.autograd.gradcheck(nets._ExpELU.apply, (torch.randn(20, 5, dtype=torch.float64, requires_grad=True),))
+
+
+def test_the_reward_terms_elu_layers_follow_the_agents_switch():
+    from poel_agent_lexa import nets
+    from torch import nn
+
+    seq = nn.Sequential(nn.Linear(4, 8), nn.ELU(), nn.Sequential(nn.Linear(8, 8), nn.ELU()), nn.ELU(alpha=0.5))
+    keys = list(seq.state_dict())
+    assert nets.use_exp_elu(seq) == 2  # alpha 0.5 is another function: left alone
+    assert isinstance(seq[1], nets.ELU) and isinstance(seq[2][1], nets.ELU) and type(seq[3]) is nn.ELU
+    assert list(seq.state_dict()) == keys  # checkpoints load unchanged
+    agent, _ = _agent(True)
+    ensemble = agent.terms["disagreement"].net
+    assert isinstance(ensemble.act, nets.ELU)

@@ -33,6 +33,7 @@ class Ensemble(nn.Module):
             self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(torch.empty(k, 1, b).uniform_(-1 / math.sqrt(a), 1 / math.sqrt(a))))
         self.k = k
+        self.act = nn.ELU()  # a module, so a host agent may swap in a faster ELU of the same function
         self.naive = False  # True: one head at a time (the reference the fused path is benchmarked against)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -43,7 +44,7 @@ class Ensemble(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             h = torch.baddbmm(b, h, w)  # (K, N, units)
             if i < last:
-                h = nn.functional.elu(h)
+                h = self.act(h)
         return h  # (K, N, out)
 
     def _forward_per_head(self, x: torch.Tensor) -> torch.Tensor:
@@ -54,7 +55,7 @@ class Ensemble(nn.Module):
             for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
                 h = torch.addmm(b[k], h, w[k])
                 if i < last:
-                    h = nn.functional.elu(h)
+                    h = self.act(h)
             outs.append(h)
         return torch.stack(outs)
 
