@@ -132,3 +132,9 @@ def test_figure2_panels_purpose_cube_against_the_other(grid, tmp_path):
     two = figure2(two_groups, tmp_path / "two.png")
     (w1, h1), (w2, h2) = Image.open(one).size, Image.open(two).size
     assert w1 == w2 and h2 > 1.5 * h1  # a row per purpose, four panels each
+
+
+def test_a_run_named_twice_counts_as_one_seed(grid):
+    twice = collect([grid[0], grid[0], Path(str(grid[0]) + "/"), *grid[1:]])  # overlapping globs name it again
+    assert sum(len(runs) for runs in twice.values()) == len(grid)
+    assert {k: len(v) for k, v in twice.items()} == {k: len(v) for k, v in collect(grid).items()}

@@ -225,10 +225,16 @@ def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
     [achiever.gamma=0.95]`` beside ``lexa [achiever.gamma=0.99]``,
     so a table never pools a changed configuration into the seeds of
     another. Keys that only say how a run was kept (``BOOKKEEPING``) do not
-    count.
+    count. A directory named twice (two globs that overlap, such as
+    ``poel-blue-s*`` and ``poel-blue-starts-only-s*``) is read once, so it
+    never counts as two seeds.
     """
     groups: dict[str, list[dict[str, Any]]] = {}
+    seen: set[Path] = set()
     for p in paths:
+        if (key := Path(p).resolve()) in seen:
+            continue
+        seen.add(key)
         run = load_run(p)
         groups.setdefault(run["label"], []).append(run)
     out: dict[str, list[dict[str, Any]]] = {}
