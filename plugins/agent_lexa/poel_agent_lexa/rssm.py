@@ -36,7 +36,9 @@ class LayerNormGRUCell(nn.Module):
         cand = torch.tanh(reset * cand)
         update = torch.sigmoid(update - 1)
         if FAST:
-            return torch.lerp(h, cand, update)  # h + u (c - h): one kernel for the same blend
+            # h + u (c - h): one kernel for the same blend; under bf16 autocast the gates come out in bf16
+            # while h is fp32, and lerp (unlike the reference's arithmetic) does not promote
+            return torch.lerp(h, cand.to(h.dtype), update.to(h.dtype))
         return update * cand + (1 - update) * h
 
 

@@ -191,3 +191,23 @@ def test_the_reward_terms_elu_layers_follow_the_agents_switch():
     agent, _ = _agent(True)
     ensemble = agent.terms["disagreement"].net
     assert isinstance(ensemble.act, nets.ELU)
+
+
+def test_the_fast_path_updates_under_bf16_autocast():
+    """The paper preset's precision on CPU: the GRU's one-kernel blend must accept bf16 gates and an fp32 state."""
+    import math
+
+    from poel_agent_lexa import bench
+    from poel_agent_lexa.agent import LexaAgent
+    from poel_trainer.run.config import resolve_config
+
+    from poel_core.agent import EnvSpec
+    from poel_core.reward import RewardContext
+
+    cfg = resolve_config("lexa", "smoke", ["agent.precision=bf16", "agent.imag_starts=0"])
+    obs = {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}
+    spec = EnvSpec("state", obs, 5, 50, ("red_cube", "green_cube", "blue_cube"))
+    agent = LexaAgent(spec, cfg, seed=0)
+    assert agent.fast and agent.precision == "bf16"
+    out = agent.update_on(bench._batch(spec, 2, 6, "cpu"), RewardContext(object_names=spec.object_names))
+    assert all(math.isfinite(v) for v in out.values())
