@@ -125,15 +125,16 @@ class LexaAgent:
     def set_fast(self, fast: bool) -> None:
         """Choose the fast path or the plain reference path (``agent.fast``); both compute the same losses.
 
-        The layer-level switches (``behavior.FREEZE``, ``nets.CHANNELS_LAST``,
-        ``nets.DECONV_AS_MATMUL``, ``nets.EXP_ELU``, ``rssm.FAST``) are module
+        The layer-level switches (``behavior.FREEZE``, ``behavior.RETURNS_AS_PRODUCT``,
+        ``nets.CHANNELS_LAST``, ``nets.DECONV_AS_MATMUL``, ``nets.EXP_ELU``, ``rssm.FAST``) are module
         flags, so the choice holds for every LEXA agent of the process. The
         reward terms' ``nn.ELU`` layers become the agent's switchable ELU.
         """
         from . import behavior, nets, rssm
 
         self.fast = bool(fast)
-        behavior.FREEZE = nets.CHANNELS_LAST = nets.DECONV_AS_MATMUL = nets.EXP_ELU = rssm.FAST = self.fast
+        behavior.FREEZE = behavior.RETURNS_AS_PRODUCT = self.fast
+        nets.CHANNELS_LAST = nets.DECONV_AS_MATMUL = nets.EXP_ELU = rssm.FAST = self.fast
         optimizers = [self.wm_opt, self.distance.opt]
         optimizers += [o for ac in (self.explorer, self.achiever) for o in (ac.actor_opt, ac.value_opt)]
         for term in self.terms.values():

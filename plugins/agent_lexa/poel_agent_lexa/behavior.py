@@ -34,6 +34,8 @@ from .rssm import RSSM, State
 
 #: False: let gradients also fill the frozen modules' weight .grad (the naive reference; same result, more work).
 FREEZE = True
+#: False: TD(lambda) returns by the step-by-step recursion (the reference) instead of one matrix product.
+RETURNS_AS_PRODUCT = True
 
 
 @contextmanager
@@ -56,12 +58,12 @@ def lambda_return(reward: torch.Tensor, value: torch.Tensor, gamma: float, lam: 
     """TD(lambda) targets R_t, t < H, from rewards (H, N) of states 1..H and values (H + 1, N) of states 0..H.
 
     The recursion R_t = b_t + gamma lam R_{t+1}, b_t = r_t + gamma (1 - lam) v_{t+1}, R_H = v_H,
-    is linear, so the fast path (``FREEZE``) solves it as one (H, H + 1) matrix product:
+    is linear, so the fast path (``RETURNS_AS_PRODUCT``) solves it as one (H, H + 1) matrix product:
     R = L [b; v_H] with L[t, k] = (gamma lam)^(k - t) for k >= t (k = H weighs v_H). The loop of the reference
     path is 2 H small ops forward and more backward; the product is a handful, the same
     numbers up to fp32 summation order.
     """
-    if FREEZE:
+    if RETURNS_AS_PRODUCT:
         b = torch.cat([reward + gamma * (1 - lam) * value[1:], value[-1:]]).float()  # (H + 1, N)
         with torch.autocast(b.device.type, enabled=False):  # fp32 weights: (gamma lam)^k would round in bf16
             return _lambda_matrix(reward.shape[0], gamma, lam, b.device) @ b  # (H, H + 1) @ (H + 1, N)

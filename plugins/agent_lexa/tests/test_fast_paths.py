@@ -66,12 +66,12 @@ def test_lambda_return_as_one_product_equals_the_recursion():
     g = torch.Generator().manual_seed(0)
     reward, value = torch.randn(15, 7, generator=g), torch.randn(16, 7, generator=g)
     try:
-        behavior.FREEZE = False
+        behavior.RETURNS_AS_PRODUCT = False
         loop = behavior.lambda_return(reward, value, 0.95, 0.9)
-        behavior.FREEZE = True
+        behavior.RETURNS_AS_PRODUCT = True
         product = behavior.lambda_return(reward, value, 0.95, 0.9)
     finally:
-        behavior.FREEZE = True
+        behavior.RETURNS_AS_PRODUCT = True
     assert torch.allclose(product, loop, atol=1e-5)
     # the last target bootstraps from the last value: R_{H-1} = r + gamma ((1 - lam) v_H + lam v_H)
     assert torch.allclose(product[-1], reward[-1] + 0.95 * value[-1], atol=1e-6)
