@@ -45,6 +45,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--precision", default=None, help="auto, fp32 or bf16 (default: the preset's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--profile", action="store_true",
+                   help="also profile the fast path's update: operations by self time, the matrix products' "
+                        "share and GFLOP/s against one large product on this CPU")
     p.add_argument("--json", action="store_true")
 
 
@@ -220,6 +223,10 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     agent.load_state_dict(state0)
     result["full_update_s"] = _median_time(full, args.repeats)
     result["full_update_ops"] = count_ops(full)[0]  # ATen ops per update, forward and backward: load-independent
+    if args.profile:
+        from .update_profile import profile_update
+
+        result |= profile_update(full)
     imagine()
     result["imagined_steps_per_s"] = imagine.steps / imagine.seconds  # type: ignore[attr-defined]
     if args.compare:

@@ -44,7 +44,8 @@ def test_bench_agent_reports_equal_losses_and_every_figure():
     import subprocess
 
     out = subprocess.run([sys.executable, "-m", "poel_core", "bench", "agent", "--config", "smoke", "--compare",
-                          "--repeats", "1", "--batch", "4", "--length", "10", "--run-steps", "40", "--json"],
+                          "--repeats", "1", "--batch", "4", "--length", "10", "--run-steps", "40",
+                          "--profile", "--json"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout)
@@ -58,6 +59,7 @@ def test_bench_agent_reports_equal_losses_and_every_figure():
                                                   / result["reference_run_env_steps_per_s"])
     assert 0 < result["run_fraction_of_env_speed"] < 1
     assert 0 < result["full_update_ops"] < result["reference_full_update_ops"]  # the fast path dispatches fewer ops
+    assert 0 < result["profile_matmul_share"] < 1 and result["profile_top_ops"]  # --profile
 
 
 def test_lambda_return_as_one_product_equals_the_recursion():
@@ -211,3 +213,27 @@ def test_the_fast_path_updates_under_bf16_autocast():
     assert agent.fast and agent.precision == "bf16"
     out = agent.update_on(bench._batch(spec, 2, 6, "cpu"), RewardContext(object_names=spec.object_names))
     assert all(math.isfinite(v) for v in out.values())
+
+
+def test_update_profile_splits_matrix_products_from_the_rest():
+    from poel_agent_lexa.update_profile import profile_update
+
+    a, b = torch.randn(256, 256), torch.randn(256, 256)
+    small = torch.randn(8)
+
+    def products() -> None:
+        for _ in range(4):
+            a @ b
+
+    def elementwise() -> None:
+        for _ in range(200):
+            small.exp()
+
+    heavy = profile_update(products, updates=2, top=3)
+    light = profile_update(elementwise, updates=2, top=3)
+    assert heavy["profile_matmul_share"] > 0.9 and light["profile_matmul_share"] == 0.0
+    assert heavy["profile_top_ops"][0]["op"] == "aten::mm"
+    assert heavy["profile_top_ops"][0]["calls_per_update"] == 4
+    assert light["profile_aten_events_per_update"] >= 200
+    # 4 products of 2 x 256^3 flops in the measured self time: a rate, bounded by the CPU's
+    assert 0 < heavy["profile_matmul_gflops"] < 20 * heavy["profile_gemm_peak_gflops"]
