@@ -47,6 +47,7 @@ def load_curve(rd: Path) -> dict[str, Any]:
     meta = json.loads((rd / "run.json").read_text())
     evals = [json.loads(p.read_text()) for p in sorted((rd / "eval").glob("step_*.json"))]
     rows = [{"step": e["step"], **e["categories"]} for e in evals]
+    episodes = sorted({int(e.get("episodes", 1)) for e in evals})  # per goal, as each evaluation recorded it
     steps = max((r["step"] for r in rows), default=0)
     wall = None
     metrics = rd / "metrics.jsonl"
@@ -55,8 +56,14 @@ def load_curve(rd: Path) -> dict[str, Any]:
         walls = [w for w in walls if w is not None]
         wall = max(walls) if walls else None
     return {"dir": str(rd), "sim": meta["sim"], "agent": meta["agent"], "seed": meta["seed"],
-            "command": command_of(meta, rd, steps), "wall_s": wall, "evals": rows,
+            "command": command_of(meta, rd, steps), "wall_s": wall, "evals": rows, "episodes": episodes,
             "final": rows[-1] if rows else {}}
+
+
+def _episodes(curve: dict[str, Any]) -> str:
+    """``3``, or ``1-3`` where a run's evaluations differ (the title must not claim one episode for three)."""
+    eps = curve.get("episodes") or [1]
+    return str(eps[0]) if len(eps) == 1 else f"{eps[0]}-{eps[-1]}"
 
 
 def plot(run: dict[str, Any], base: dict[str, Any], out: Path) -> Path:
@@ -77,7 +84,8 @@ def plot(run: dict[str, Any], base: dict[str, Any], out: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success at the final step")
     axes[0].legend()
-    fig.suptitle(f"{run['agent']} vs {base['agent']} on {run['sim']} (24 goals, one episode each per evaluation)")
+    fig.suptitle(f"{run['agent']} vs {base['agent']} on {run['sim']} (24 goals; episodes per goal and evaluation: "
+                 f"{_episodes(run)} and {_episodes(base)})")
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
@@ -87,7 +95,7 @@ def plot(run: dict[str, Any], base: dict[str, Any], out: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     learner, base = load_curve(Path(args.run)), load_curve(Path(args.baseline))
-    if args.final_episodes > 0:  # the last training evaluation has one episode per goal; this one has more
+    if args.final_episodes > 0:  # a fresh evaluation of the latest checkpoints
         from poel_trainer.run import evaluate_run
 
         for curve in (learner, base):
