@@ -16,7 +16,12 @@ answers for where the cube is at the last step:
 
 ``fraction_of_move`` is the open-loop displacement projected on the true
 one, divided by its length (1: the whole push predicted, 0: the cube kept
-still). The end effector's open-loop error over the same windows is given
+still). Over a whole window the imagined arm drifts (tens of centimetres),
+so it may miss the cube in imagination and a model that knows contact would
+still keep the cube still; the ``short_*`` numbers take that away: the
+open loop starts from the posterior one step before the cube's first move
+(``ONSET``) and imagines ``SHORT`` steps, so the arm is where it really was
+when contact began. The end effector's open-loop error over the same windows is given
 beside it, with how far the end effector really moved, for scale, and the control: the posterior's error for cubes in
 windows where none moved. A window can also hold a cube that fell or was put
 back on the table (the env resets cubes that leave it); those are moves too,
@@ -36,6 +41,10 @@ MIN_MOVE = 0.02
 STILL = 0.005
 #: At most this many moving windows are probed (the first found in the most recent episodes).
 LIMIT = 256
+#: A cube starts moving at the first step on which it goes further than this in the table plane (m).
+ONSET = 0.005
+#: Steps imagined from just before a cube's first move (the ``short_*`` numbers).
+SHORT = 4
 
 
 def moving_windows(eps: Sequence[dict[str, np.ndarray]], length: int, min_move: float = MIN_MOVE,
@@ -101,7 +110,47 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
             "fraction_of_move": med(fraction),
             "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1)),
             "ee_moved_m": med(np.linalg.norm(ee_true - data["ee_position"][:, 0], axis=-1)),  # its error's scale
-            "still_posterior_error_m": _still_error(agent, still, still_which, cube_slice)}
+            "still_posterior_error_m": _still_error(agent, still, still_which, cube_slice)} | \
+        _short_open_loop(agent, batch, post, data, which, cube_slice, ee_slice)
+
+
+def _short_open_loop(agent: Any, batch: dict[str, Any], post: dict[str, Any], data: dict[str, np.ndarray],
+                     which: np.ndarray, cube_slice: Any, ee_slice: slice) -> dict[str, Any]:
+    """``SHORT`` imagined steps from the posterior one step before each moving cube's first move.
+
+    The arm starts where it really was, so a model that has learnt contact should move the cube.
+    """
+    import torch
+
+    from .rssm import RSSM
+
+    rows = np.arange(len(which))
+    true = data["object_positions"][rows, :, which]  # (n, T, 3)
+    step = np.linalg.norm(np.diff(true[:, :, :2], axis=1), axis=-1)  # (n, T - 1): obs t -> t + 1
+    onset = np.where((step > ONSET).any(1), (step > ONSET).argmax(1), -1)  # the last still observation
+    start = onset - 1  # windows whose cube moves from their first step show no approach: left out
+    keep = (start >= 0) & (start + SHORT <= true.shape[1] - 1)
+    if not keep.any():
+        return {"short_windows": 0}
+    rows, start, which = rows[keep], start[keep], which[keep]
+    with torch.no_grad():
+        r, s0 = torch.as_tensor(rows), torch.as_tensor(start)
+        state = {k: v[r, s0] for k, v in post.items()}
+        for t in range(1, SHORT + 1):  # action[:, t] led to observation t
+            state = agent.wm.rssm.img_step(state, batch["action"][r, s0 + t], sample=False)
+        decoded = agent.wm.to_state(agent.wm.decoder(RSSM.feat(state))).numpy()  # (m, D)
+    first, last = true[rows, start, :2], true[rows, start + SHORT, :2]
+    moved = last - first
+    pred = _xy(decoded, which, cube_slice)
+    fraction = ((pred - first) * moved).sum(-1) / np.maximum((moved ** 2).sum(-1), 1e-12)
+    ee = data["ee_position"]
+    med = lambda x: float(np.median(x))  # noqa: E731
+    return {"short_windows": int(len(rows)), "short_steps": SHORT, "short_onset_m": ONSET,
+            "short_moved_m": med(np.linalg.norm(moved, axis=-1)),
+            "short_open_loop_error_m": med(np.linalg.norm(pred - last, axis=-1)),
+            "short_fraction_of_move": med(fraction),
+            "short_ee_open_loop_error_m": med(np.linalg.norm(decoded[:, ee_slice] - ee[rows, start + SHORT], axis=-1)),
+            "short_ee_moved_m": med(np.linalg.norm(ee[rows, start + SHORT] - ee[rows, start], axis=-1))}
 
 
 def tensors(data: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -150,3 +150,34 @@ def test_model_fit_refuses_a_bad_override_with_exit_2(poel_run, tmp_path):
     typo = subprocess.run([*POEL, "model-fit", str(run), "--set", "replay.movin=0.2"], capture_output=True,
                           text=True, timeout=300)
     assert typo.returncode == 2 and "replay.moving" in typo.stderr  # "did you mean"
+
+
+def test_short_open_loop_starts_just_before_the_cube_first_moves():
+    """The short open loop is measured from the step before the push begins, over the push's own steps."""
+    import torch
+    from poel_agent_lexa.agent import LexaAgent
+    from poel_agent_lexa.cube_motion import ONSET, SHORT, cube_motion
+    from poel_agent_lexa.probe import EE, _cube_position
+    from poel_trainer.run.config import resolve_config
+
+    from poel_core.agent import EnvSpec
+
+    torch.manual_seed(0)
+    t, length = 30, 10
+    rng = np.random.default_rng(0)
+    ep = {"object_positions": np.zeros((t, 3, 3), np.float32), "is_first": np.eye(1, t, dtype=bool)[0],
+          "action": rng.uniform(-1, 1, (t, 5)).astype(np.float32), "proprio": np.zeros((t, 8), np.float32),
+          "objects": np.zeros((t, 3, 7), np.float32), "ee_position": np.zeros((t, 3), np.float32)}
+    ep["object_positions"][16:, 2, 0] = 0.02 * np.arange(1, t - 15)  # still to step 15, then 2 cm a step
+    ep["objects"][:, :, :3] = ep["object_positions"]
+    cfg = resolve_config("lexa", "smoke", [])
+    spec = EnvSpec("state", {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}, 5, 50,
+                   ("red_cube", "green_cube", "blue_cube"))
+    m = cube_motion(LexaAgent(spec, cfg, seed=0), [ep], length, _cube_position, EE)
+    assert 0.02 > ONSET and m["windows"] == 2  # windows [10, 20) and [20, 30): the cube moves in both
+    # only the first window holds the onset (the cube moves from its first step in the second): from
+    # observation 14 (one before the last still one, 15) the cube goes to 0.02 * (14 + SHORT - 15)
+    assert m["short_windows"] == 1 and m["short_steps"] == SHORT
+    assert m["short_moved_m"] == pytest.approx(0.02 * (SHORT - 1), abs=1e-6)
+    assert np.isfinite(m["short_fraction_of_move"]) and m["short_open_loop_error_m"] >= 0
+    assert m["short_ee_moved_m"] == 0.0
