@@ -111,7 +111,8 @@ def cube_motion(agent: Any, eps: Sequence[dict[str, np.ndarray]], length: int, c
             "ee_open_loop_error_m": med(np.linalg.norm(open_loop[:, ee_slice] - ee_true, axis=-1)),
             "ee_moved_m": med(np.linalg.norm(ee_true - data["ee_position"][:, 0], axis=-1)),  # its error's scale
             "still_posterior_error_m": _still_error(agent, still, still_which, cube_slice)} | \
-        _short_open_loop(agent, batch, post, data, which, cube_slice, ee_slice)
+        _short_open_loop(agent, batch, post, data, which, cube_slice, ee_slice) | \
+        _short_free_arm(agent, still, ee_slice)
 
 
 def _short_open_loop(agent: Any, batch: dict[str, Any], post: dict[str, Any], data: dict[str, np.ndarray],
@@ -151,6 +152,33 @@ def _short_open_loop(agent: Any, batch: dict[str, Any], post: dict[str, Any], da
             "short_fraction_of_move": med(fraction),
             "short_ee_open_loop_error_m": med(np.linalg.norm(decoded[:, ee_slice] - ee[rows, start + SHORT], axis=-1)),
             "short_ee_moved_m": med(np.linalg.norm(ee[rows, start + SHORT] - ee[rows, start], axis=-1))}
+
+
+def _short_free_arm(agent: Any, data: dict[str, np.ndarray], ee_slice: slice) -> dict[str, Any]:
+    """The control of the short open loop: the arm's ``SHORT``-step error where no cube moved.
+
+    If the arm alone is predicted well over a few steps but not at contact, the model misses
+    how an object stops or deflects the arm, not the arm's own dynamics.
+    """
+    import torch
+
+    from .rssm import RSSM
+
+    if not data or data["action"].shape[1] <= SHORT:
+        return {}
+    s0 = (data["action"].shape[1] - SHORT) // 2  # the middle of the window: the posterior has settled
+    with torch.no_grad():
+        batch = tensors(data)
+        _, post, _, _ = agent.wm.loss(batch)
+        state = {k: v[:, s0] for k, v in post.items()}
+        for t in range(1, SHORT + 1):
+            state = agent.wm.rssm.img_step(state, batch["action"][:, s0 + t], sample=False)
+        decoded = agent.wm.to_state(agent.wm.decoder(RSSM.feat(state))).numpy()  # (n, D)
+        filtered = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, s0 + SHORT])).numpy()
+    true = data["ee_position"][:, s0 + SHORT]  # (n, 3)
+    err = lambda x: float(np.median(np.linalg.norm(x[:, ee_slice] - true, axis=-1)))  # noqa: E731
+    return {"short_free_ee_open_loop_error_m": err(decoded), "short_free_ee_posterior_error_m": err(filtered),
+            "short_free_ee_moved_m": float(np.median(np.linalg.norm(true - data["ee_position"][:, s0], axis=-1)))}
 
 
 def tensors(data: dict[str, np.ndarray]) -> dict[str, Any]:

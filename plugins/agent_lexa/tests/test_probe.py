@@ -163,12 +163,13 @@ def test_short_open_loop_starts_just_before_the_cube_first_moves():
     from poel_core.agent import EnvSpec
 
     torch.manual_seed(0)
-    t, length = 30, 10
     rng = np.random.default_rng(0)
+    t, length = 40, 10  # the last window, [30, 40), keeps every cube still: the control
     ep = {"object_positions": np.zeros((t, 3, 3), np.float32), "is_first": np.eye(1, t, dtype=bool)[0],
           "action": rng.uniform(-1, 1, (t, 5)).astype(np.float32), "proprio": np.zeros((t, 8), np.float32),
           "objects": np.zeros((t, 3, 7), np.float32), "ee_position": np.zeros((t, 3), np.float32)}
-    ep["object_positions"][16:, 2, 0] = 0.02 * np.arange(1, t - 15)  # still to step 15, then 2 cm a step
+    ep["object_positions"][16:30, 2, 0] = 0.02 * np.arange(1, 15)  # still to step 15, then 2 cm a step
+    ep["object_positions"][30:, 2, 0] = 0.02 * 14
     ep["objects"][:, :, :3] = ep["object_positions"]
     cfg = resolve_config("lexa", "smoke", [])
     spec = EnvSpec("state", {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}, 5, 50,
@@ -181,3 +182,6 @@ def test_short_open_loop_starts_just_before_the_cube_first_moves():
     assert m["short_moved_m"] == pytest.approx(0.02 * (SHORT - 1), abs=1e-6)
     assert np.isfinite(m["short_fraction_of_move"]) and m["short_open_loop_error_m"] >= 0
     assert m["short_ee_moved_m"] == 0.0
+    # the control over windows where no cube moved: the arm never moves in this episode
+    assert m["short_free_ee_moved_m"] == 0.0
+    assert m["short_free_ee_open_loop_error_m"] >= 0 and m["short_free_ee_posterior_error_m"] >= 0
