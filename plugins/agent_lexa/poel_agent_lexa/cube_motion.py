@@ -177,8 +177,12 @@ def _short_free_arm(agent: Any, data: dict[str, np.ndarray], ee_slice: slice) ->
         filtered = agent.wm.to_state(agent.wm.decoder(RSSM.feat(post)[:, s0 + SHORT])).numpy()
     true = data["ee_position"][:, s0 + SHORT]  # (n, 3)
     err = lambda x: float(np.median(np.linalg.norm(x[:, ee_slice] - true, axis=-1)))  # noqa: E731
+    joints = slice(0, ee_slice.start - 1)  # proprio: the free joints, the gripper, the end effector
+    joint_err = np.abs(filtered[:, joints] - data["proprio"][:, s0 + SHORT, joints])  # (n, J), rad
     return {"short_free_ee_open_loop_error_m": err(decoded), "short_free_ee_posterior_error_m": err(filtered),
-            "short_free_ee_moved_m": float(np.median(np.linalg.norm(true - data["ee_position"][:, s0], axis=-1)))}
+            "short_free_ee_moved_m": float(np.median(np.linalg.norm(true - data["ee_position"][:, s0], axis=-1))),
+            # the joint angles the end effector follows from: how precisely the posterior knows them
+            "short_free_joint_posterior_error_rad": float(np.median(joint_err))}
 
 
 def tensors(data: dict[str, np.ndarray]) -> dict[str, Any]:

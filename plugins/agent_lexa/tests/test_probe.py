@@ -185,3 +185,4 @@ def test_short_open_loop_starts_just_before_the_cube_first_moves():
     # the control over windows where no cube moved: the arm never moves in this episode
     assert m["short_free_ee_moved_m"] == 0.0
     assert m["short_free_ee_open_loop_error_m"] >= 0 and m["short_free_ee_posterior_error_m"] >= 0
+    assert m["short_free_joint_posterior_error_rad"] >= 0
