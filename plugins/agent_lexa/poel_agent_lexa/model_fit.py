@@ -55,6 +55,7 @@ def fit(run_dir: str | Path, updates: int = 4000, overrides: list[str] | tuple[s
 
     from .cube_motion import cube_motion, tensors
     from .probe import EE, _cube_position, _episodes
+    from .recon_parts import recon_parts
 
     run = Path(run_dir)
     meta = RunDir(run).read()
@@ -93,6 +94,7 @@ def fit(run_dir: str | Path, updates: int = 4000, overrides: list[str] | tuple[s
             row = {"updates": step, "train_recon": float(np.mean(losses[-every:])),
                    "heldout_recon": float(m["wm/recon"]), "wall_s": time.perf_counter() - start}
             row |= {f"cube_{k}": v for k, v in cube_motion(agent, test, length, _cube_position, EE).items()}
+            row |= {f"heldout_{k}": v for k, v in recon_parts(agent.wm, held).items()}  # after: same draws above
             rows.append(row)
             if progress:
                 print(json.dumps(row), flush=True)
@@ -110,13 +112,14 @@ def _uniform(eps: list[dict[str, np.ndarray]], n: int, length: int, rng: np.rand
 def _table(res: dict[str, Any]) -> str:
     lines = [f"model-fit {res['run']}  overrides: {' '.join(res['overrides']) or '(none)'}  "
              f"train/held-out episodes {res['train_episodes']}/{res['heldout_episodes']}",
-             "updates  recon train/held-out  moved m  posterior m  open-loop m  fraction  still m"]
+             "updates  recon train/held-out  moved m  posterior m  open-loop m  fraction  still m  arm err"]
     nan = float("nan")
     for r in res["rows"]:
         cube = [r.get(f"cube_{k}", nan) for k in ("moved_m", "posterior_error_m", "open_loop_error_m",
                                                  "fraction_of_move", "still_posterior_error_m")]
         lines.append(f"{r['updates']:>7}  {r['train_recon']:>8.2f} / {r['heldout_recon']:<8.2f}  {cube[0]:>7.3f}  "
-                     f"{cube[1]:>11.3f}  {cube[2]:>11.3f}  {cube[3]:>8.2f}  {cube[4]:>7.3f}")
+                     f"{cube[1]:>11.3f}  {cube[2]:>11.3f}  {cube[3]:>8.2f}  {cube[4]:>7.3f}  "
+                     f"{r.get('heldout_arm_error', nan):>5.3f}")
     return "\n".join(lines)
 
 

@@ -125,6 +125,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     from poel_core.reward import RewardContext
 
     from .cube_motion import cube_motion, tensors
+    from .recon_parts import recon_parts
     from .rssm import RSSM
 
     run = Path(run_dir)
@@ -218,6 +219,8 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     out["goal_reward_parts"] = parts
     out["values"] = {name: {k: float(np.mean([v[name][k] for v in val_l])) for k in val_l[0][name]}
                      for name in val_l[0]}
+    # last, so the numbers above keep their random draws
+    out["recon_parts"] = recon_parts(agent.wm, tensors(_windows(eps, windows, length, rng)))
     return out
 
 
@@ -318,6 +321,11 @@ def _table(res: dict[str, Any]) -> str:
         extra = f", one step's reward slope {v['reward_slope']:.3f}" if "reward_slope" in v else ""
         lines.append(f"  {name} value: mean {v['mean']:.1f}, std over starts {v['std_over_starts']:.2f}, "
                      f"slope at the horizon {v['slope']:.3f}{extra}")
+    if "recon_parts" in res:
+        r = res["recon_parts"]
+        lines.append("  reconstruction loss by part: " + ", ".join(
+            f"{g.replace('_', ' ')} {r[f'{g}_nats']:.2f} nats (median error {r[f'{g}_error']:.3f})"
+            for g in ("arm", "cube_position", "cube_orientation")))
     return "\n".join(lines)
 
 

@@ -6,13 +6,18 @@
 standard deviation: with unit std a 0.15 rad joint error costs 0.01 nats,
 which the KL's free nats swamp, so the model never becomes precise enough
 for 0.2 rad posture goals; at scale 10 the same error costs about 1 nat.
-``object_scale`` scales the cubes' positions instead (their quaternions keep
-``state_scale``). A cube moves on a few percent of the steps, so a model can
+``object_scale`` scales the cubes' positions instead, ``orientation_scale``
+their quaternions. A cube moves on a few percent of the steps, so a model can
 leave a pushed cube where it was at small cost in reconstruction; a larger
 scale makes that cost larger. It also weighs the cubes in the achiever's
 ``observation`` reward, which is a distance in this scaled space: at scale
 10 a pushing goal's cube is 8% of the squared distance from home to the goal
 (``poel probe``'s ``goal_reward_parts``).
+A cube's orientation serves no goal (success tests read positions), yet at
+scale 10 its four quaternion numbers per cube are about three quarters of
+the reconstruction loss (a tumbled or turned cube's quaternion is hard to
+predict), so the model spends its capacity there and leaves the arm at a
+few centimetres; ``orientation_scale`` sets their weight apart.
 The decoder reconstructs the encoder's input (Normal, unit std); the
 embed head predicts the encoder embedding from stop-gradient features, so
 the achiever can compare imagined states with goal embeddings.
@@ -25,6 +30,8 @@ from typing import Any
 
 import torch
 from torch import nn
+
+from poel_core.errors import ConfigError
 
 from .nets import ConvDecoder, ConvEncoder, mlp
 from .rssm import RSSM, State
@@ -62,9 +69,14 @@ class WorldModel(nn.Module):
         self.kl_balance, self.kl_free, self.kl_scale = cfg["kl_balance"], cfg["kl_free"], cfg["kl_scale"]
         self.state_scale = float(cfg["state_scale"])
         self.object_scale = float(cfg.get("object_scale", self.state_scale))
+        self.orientation_scale = float(cfg.get("orientation_scale", self.state_scale))
+        for key in ("state_scale", "object_scale", "orientation_scale"):
+            if not getattr(self, key) > 0:  # to_state divides by it
+                raise ConfigError(f"agent.model.{key} must be positive, got {getattr(self, key)!r}",
+                                  f"set agent.model.{key}=1 to weigh those numbers little, say")
         if obs_mode != "pixels":
-            s, o = self.state_scale, self.object_scale
-            per_object = [o] * 3 + [s] * (OBJECT_WIDTH - 3)
+            s, o, q = self.state_scale, self.object_scale, self.orientation_scale
+            per_object = [o] * 3 + [q] * (OBJECT_WIDTH - 3)
             vec = [s] * PROPRIO + per_object * ((obs_dim - PROPRIO) // OBJECT_WIDTH)
             # not persistent: it is config, and checkpoints written before it existed load unchanged
             self.register_buffer("scale", torch.tensor(vec), persistent=False)  # (D,)

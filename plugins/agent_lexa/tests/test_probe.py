@@ -52,6 +52,9 @@ def test_probe_of_a_poel_run_reports_heads_imagination_and_disagreement(poel_run
         v = res["values"][name]
         assert np.isfinite(v["mean"]) and v["std_over_starts"] >= 0 and v["slope"] >= 0
     assert res["values"]["achiever"]["reward_slope"] > 0  # the observation reward varies along the features
+    parts = res["recon_parts"]
+    for group in ("arm", "cube_position", "cube_orientation"):
+        assert parts[f"{group}_nats"] > 0 and 0 < parts[f"{group}_error"] < 10
 
 
 def test_probe_reads_an_earlier_checkpoint_and_refuses_a_wrong_one(poel_run, tmp_path):
@@ -137,9 +140,10 @@ def test_model_fit_trains_a_fresh_model_and_measures_held_out_pushes(poel_run, t
         assert r["train_recon"] > 0 and r["heldout_recon"] > 0
         assert r["cube_windows"] >= 1 and r["cube_moved_m"] > 0.02  # the held-out episodes' slides
         assert np.isfinite(r["cube_open_loop_error_m"]) and np.isfinite(r["cube_fraction_of_move"])
+        assert r["heldout_arm_nats"] > 0 and r["heldout_cube_orientation_nats"] > 0 and r["heldout_arm_error"] > 0
     table = subprocess.run([*POEL, "model-fit", str(run), "--updates", "2", "--every", "2"], capture_output=True,
                            text=True, timeout=300)
-    assert table.returncode == 0 and "open-loop m" in table.stdout
+    assert table.returncode == 0 and "open-loop m" in table.stdout and "arm err" in table.stdout
 
 
 def test_model_fit_refuses_a_bad_override_with_exit_2(poel_run, tmp_path):
