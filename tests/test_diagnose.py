@@ -69,6 +69,13 @@ def test_lifting_from_a_written_replay_chunk(tmp_path):
     assert objs["red_cube"]["lifting"] == 0.0 and objs["blue_cube"]["proximity"] == 0.0
     assert d["modes"]["prefill"]["episodes"] == 0 and d["modes"]["explorer"]["episodes"] == 1
     assert not any("never lifted" in n for n in d["notes"])
+    assert objs["blue_cube"]["moved"] == 0.0  # raised and put back: no move in the table plane
+    slid = objects.copy()
+    slid[5:, 0, 1] += 0.03  # red slides 3 cm and stays there
+    np.save(chunk / "object_positions.npy", slid)
+    objs = diagnose(tmp_path)["modes"]["explorer"]["objects"]
+    assert objs["red_cube"]["moved"] == 1.0 and objs["green_cube"]["moved"] == 0.0
+    assert diagnose(tmp_path)["modes"]["explorer"]["relevant"]["moved"] == 0.0  # blue is the relevant one
     np.save(chunk / "object_positions.npy", np.tile(objects[:1], (11, 1, 1)))  # no lift at all
     assert any("blue_cube was never lifted by the explorer" in n for n in diagnose(tmp_path)["notes"])
 

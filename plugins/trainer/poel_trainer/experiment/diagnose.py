@@ -16,6 +16,9 @@ object and per kind of episode (random prefill, explorer, achiever):
   and lifting labels fire, computed with the same functions the reward
   heads are trained with (the run's task's ``labels``, e.g. :mod:`poel_task_tabletop.labels`);
 * the same for "any relevant object" (what POEL's reward terms reward);
+* the fraction of episodes in which the object moved more than ``MOVED`` in
+  the table plane between the episode's first and last row: how often the
+  data holds a push at all (a cube the env put back on the table counts);
 
 plus the whole-run focus metrics of the explorer (from ``metrics.jsonl``,
 combined across resumes), the purpose heads' positive rate and accuracy in
@@ -37,6 +40,9 @@ MODES = ("prefill", "explorer", "achiever")
 
 #: Replay fields read (one .npy file each per episode chunk).
 FIELDS = ("explore", "ee_position", "object_positions", "initial_heights")
+
+#: An object "moved" in an episode when its centre ended further than this from its start, in the table plane (m).
+MOVED = 0.02
 
 #: Trailing logged updates averaged for the heads' positive rate and accuracy.
 HEAD_ROWS = 10
@@ -61,7 +67,7 @@ def _load(chunk: Path) -> dict[str, np.ndarray]:
 
 def _empty(n: int) -> dict[str, Any]:
     return {"episodes": 0, "steps": 0, "start_near": np.zeros(n), "proximity": np.zeros(n), "lifting": np.zeros(n),
-            "rel_start": 0.0, "rel_proximity": 0.0, "rel_lifting": 0.0}
+            "moved": np.zeros(n), "rel_start": 0.0, "rel_proximity": 0.0, "rel_lifting": 0.0, "rel_moved": 0.0}
 
 
 def _head_stats(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -107,7 +113,10 @@ def diagnose(run_dir: str | Path) -> dict[str, Any]:
         mode = "prefill" if eid * episode_length < prefill else ("explorer" if data["explore"][0] else "achiever")
         near = labels.proximity(data["ee_position"], data["object_positions"])  # (L + 1, N)
         lift = labels.lifting(data["object_positions"], data["initial_heights"])
+        pos = data["object_positions"]  # (L + 1, N, 3)
+        moved = np.linalg.norm(pos[-1, :, :2] - pos[0, :, :2], axis=-1) > MOVED  # (N,)
         a = acc[mode]
+        a["moved"] += moved
         a["episodes"] += 1
         a["steps"] += len(near) - 1
         a["start_near"] += near[0]
@@ -117,18 +126,21 @@ def diagnose(run_dir: str | Path) -> dict[str, Any]:
             a["rel_start"] += float(near[0, rel].any())
             a["rel_proximity"] += float(near[1:, rel].any(-1).sum())
             a["rel_lifting"] += float(lift[1:, rel].any(-1).sum())
+            a["rel_moved"] += float(moved[rel].any())
     modes: dict[str, Any] = {}
     for mode, a in acc.items():
         eps, steps = max(a["episodes"], 1), max(a["steps"], 1)
         modes[mode] = {
             "episodes": a["episodes"], "steps": a["steps"],
             "objects": {n: {"start_near": a["start_near"][i] / eps, "proximity": a["proximity"][i] / steps,
-                            "lifting": a["lifting"][i] / steps, "lifting_steps": int(a["lifting"][i])}
+                            "lifting": a["lifting"][i] / steps, "lifting_steps": int(a["lifting"][i]),
+                            "moved": a["moved"][i] / eps}
                         for i, n in enumerate(names)},
         }
         if rel:
             modes[mode]["relevant"] = {"start_near": a["rel_start"] / eps, "proximity": a["rel_proximity"] / steps,
-                                       "lifting": a["rel_lifting"] / steps, "lifting_steps": int(a["rel_lifting"])}
+                                       "lifting": a["rel_lifting"] / steps, "lifting_steps": int(a["rel_lifting"]),
+                                       "moved": a["rel_moved"] / eps}
     rows = read(run / "metrics.jsonl")
     episodes_total = int(max((r.get("episodes", 0) for r in rows), default=0)) or None
     result = {
@@ -186,8 +198,8 @@ def render(d: dict[str, Any]) -> str:
     total = f" of {rep['episodes_total']}" if rep["episodes_total"] else ""
     lines = [f"{d['run']}: {d['label']}, seed {d['seed']}; replay on disk: {rep['episodes_on_disk']}{total} episodes, "
              f"{rep['steps_on_disk']} steps", ""]
-    lines.append("purpose labels in the replay (start near: fraction of episodes; proximity, lifting: fraction "
-                 "of steps taken, reset rows excluded)")
+    lines.append("purpose labels in the replay (start near, moved: fraction of episodes; proximity, lifting: "
+                 f"fraction of steps taken, reset rows excluded; moved: more than {MOVED * 100:.0f} cm in the plane)")
     rows = []
     for mode in MODES:
         m = d["modes"][mode]
@@ -196,8 +208,9 @@ def render(d: dict[str, Any]) -> str:
         entries = list(m["objects"].items()) + ([("relevant (any)", m["relevant"])] if "relevant" in m else [])
         for name, o in entries:
             rows.append([mode, name, m["episodes"], m["steps"], f"{o['start_near']:.3f}", f"{o['proximity']:.3f}",
-                         f"{o['lifting']:.3f}"])
-    lines.append(output.table(["episodes", "object", "count", "steps", "start near", "proximity", "lifting"], rows))
+                         f"{o['lifting']:.3f}", f"{o.get('moved', float('nan')):.3f}"])
+    lines.append(output.table(["episodes", "object", "count", "steps", "start near", "proximity", "lifting", "moved"],
+                              rows))
     if any(d["focus"].values()):
         lines += ["", "explorer focus over the whole run (metrics.jsonl: near = within 15 cm, touch = within 6 cm, "
                   "lifts = lifts started)"]
