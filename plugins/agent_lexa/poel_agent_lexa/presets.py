@@ -53,6 +53,11 @@ def _small(units: int, stoch: int, heads: int, threads: int, lr: float, starts: 
     here; the embedding cosine is blind along the goal's direction and the achiever trained on it
     drifts (a 0.25 rad elbow offset on every goal after an hour, measured on the 1-hour run).
 
+    ``starts``: the cpu preset imagines from 64 random posterior states of each 32 x 24 batch. The
+    explorer's and the achiever's rollouts are about three quarters of an update, and half of them
+    (64 against 128 starts) made the whole loop 1.3x faster with no loss of learning in a
+    100,000-step LEXA run (docs/results/bench-agent.md, "64 imagination starts").
+
     ``gamma``: the cpu preset discounts at 0.95, not LEXA's 0.99. Its episodes are 50 steps, and
     with rewards of -2.5 to -6 per step the 0.99 fixed point of a value is -250 to -600: the
     values stayed constant over states for 40,000 steps while their level crept there, then the
@@ -80,7 +85,7 @@ def _preset(name: str, agent: dict[str, Any]) -> dict[str, Any]:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": _preset("paper", PAPER_AGENT),
-    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=128, reward="observation",
+    "cpu": _preset("cpu", merge(PAPER_AGENT, _small(64, 16, 5, threads=1, lr=3e-4, starts=64, reward="observation",
                                                     gamma=0.95))),
     "smoke": _preset("smoke", merge(PAPER_AGENT, _small(32, 16, 3, threads=1, lr=3e-4, starts=0, reward="temporal"))),
 }
