@@ -74,3 +74,17 @@ def test_evaluation_records_final_distances_beside_success(tmp_path):
     # the arm's error is recorded for every goal, and for a posture goal it is the goal's distance
     assert set(result["arm_distances"]) == set(result["distances"])
     assert result["arm_distances"]["posture_home"] == pytest.approx(result["distances"]["posture_home"])
+    # the goal cube's largest move, for the goals that have a cube
+    assert set(result["cube_moves"]) == {"reach_blue", "push_blue_0"}
+    assert all(v >= 0 for v in result["cube_moves"].values())
+    assert set(result["category_cube_moves"]) == {"reaching", "reaching/blue", "pushing", "pushing/blue"}
+
+
+def test_largest_move_is_the_farthest_the_cube_got_from_its_start():
+    from poel_trainer.run.evaluate import largest_move
+
+    start = GOALS["reach_blue"].target_state(DEFAULT_SCENE)
+    path = [start, _moved(start, "blue_cube", (0.03, 0.0, 0.0)), _moved(start, "blue_cube", (0.0, 0.04, 0.0)),
+            _moved(start, "blue_cube", (0.01, 0.0, 0.0))]
+    assert largest_move(path, "blue_cube") == pytest.approx(0.04)  # the farthest, not the final 0.01
+    assert largest_move(path, "green_cube") == 0.0  # the other cubes stayed

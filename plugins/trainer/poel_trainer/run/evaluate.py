@@ -154,11 +154,12 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
     goals = select_goals(env.scene, names, task)
     per_goal: dict[str, float] = {}
     # goal -> mean over episodes of the distance at the start, the closest on the way, and at the end
-    distances: dict[str, dict[str, float]] = {"start": {}, "closest": {}, "final": {}, "arm": {}}
+    distances: dict[str, dict[str, float]] = {"start": {}, "closest": {}, "final": {}, "arm": {}, "moved": {}}
     for i, goal in enumerate(goals):
         goal_obs = goal_observation(env, goal)
         goal_image = render_frame(env, recorder.size) if recorder is not None else None  # env is in the goal state
-        wins, dists, arms = [], [], []  # dists: (start, closest, final) per episode; arms: final arm error
+        # dists: (start, closest, final) per episode; arms: final arm error; moves: the goal cube's largest move
+        wins, dists, arms, moves = [], [], [], []
         for k in range(episodes):
             frames: list[np.ndarray] | None = [] if recorder is not None else None
             film = recorder is not None and recorder.film(i, goal, k)
@@ -172,6 +173,8 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
                 dists.append((d[0], min(d), d[-1]))
             if hasattr(goal, "arm_distance"):
                 arms.append(float(goal.arm_distance(states[-1], env.scene)))
+            if goal.object is not None:
+                moves.append(largest_move(states, goal.object))
             if recorder is not None:
                 recorder.add(EpisodeMedia(goal.name, goal.category, k, won, goal_image, np.stack(frames)))
         per_goal[goal.name] = float(np.mean(wins))
@@ -179,6 +182,8 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
             distances[key][goal.name] = float(np.mean([d[j] for d in dists]))
         if arms:
             distances["arm"][goal.name] = float(np.mean(arms))
+        if moves:
+            distances["moved"][goal.name] = float(np.mean(moves))
     out = {"episodes": episodes, "start": start or "home", "goals": per_goal,
            "categories": summarise(per_goal, goals, task)}
     if distances["final"]:
@@ -192,4 +197,16 @@ def evaluate(env: Any, agent: Any, episodes: int = 1, names: Iterable[str] = (),
         out["arm_distances"] = distances["arm"]
         out["category_arm_distances"] = {k: v for k, v in summarise(distances["arm"], goals, task).items()
                                          if k != "all"}
+    if distances["moved"]:
+        # how far the goal's own cube got from where the episode started it (m): a reaching episode that
+        # knocks its cube away fails however well the arm matches the goal image
+        out["cube_moves"] = distances["moved"]
+        out["category_cube_moves"] = {k: v for k, v in summarise(distances["moved"], goals, task).items()
+                                      if k != "all"}
     return out
+
+
+def largest_move(states: Sequence[SimState], cube: str) -> float:
+    """The largest distance (m) of ``cube`` from its position in ``states[0]`` over the episode."""
+    start = np.asarray(states[0].position(cube), dtype=float)
+    return max(float(np.linalg.norm(np.asarray(st.position(cube), dtype=float) - start)) for st in states)
