@@ -85,7 +85,8 @@ def test_two_run_grid_on_local_ray(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert [r["status"] for r in out["runs"]] == ["done", "done"]
     for run in ("poel-blue-s0", "lexa-s0"):  # measured as each finished, while its checkpoint was there
-        names = {"diagnose.json", "probe.json"} | {f"eval-start-{c}_cube.json" for c in ("red", "green", "blue")}
+        names = {"diagnose.json", "probe.json", "eval-final.json"} | {f"eval-start-{c}_cube.json"
+                                                                      for c in ("red", "green", "blue")}
         assert names <= {f.name for f in (exp / run).iterdir()}, run
         assert json.loads((exp / run / "diagnostics.json").read_text())["failed"] == {}
     assert [Path(r["exported"]).name for r in out["runs"]] == ["poel-blue-s0", "lexa-s0"]  # exported as they finished

@@ -69,8 +69,9 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
                    "skipped, finished runs are exported there, tables and figures are written there; "
                    "give the same DIR on every call")
     p.add_argument("--diagnostics", action="store_true",
-                   help="with --export: as each run finishes, also write its diagnose.json, probe.json and "
-                   "eval-start-<cube>.json (3 episodes per goal from near each cube) into its export")
+                   help="with --export: as each run finishes, also write its diagnose.json, probe.json, "
+                   "eval-final.json (3 episodes per goal from home) and eval-start-<cube>.json (3 from near each "
+                   "cube) into its export")
     p.add_argument("--last", type=int, default=1, metavar="K",
                    help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and whether each is complete")

@@ -4,7 +4,7 @@ Why: the question a grid answers is not only which method wins but why
 (docs/results.md): how often the purpose labels fire, what the purpose heads
 predict in imagination, and how the achiever does from near a cube instead
 of from home. Each is one existing command (``poel diagnose``, ``poel
-probe``, ``poel eval --start``); ``poel experiment --diagnostics`` runs them
+probe``, ``poel eval``, ``poel eval --start``); ``poel experiment --diagnostics`` runs them
 on every run as it finishes, while its checkpoint and replay are still
 there, and writes their JSON into the run's export, so a grid finished over
 several sessions has them for every run without a second pass.
@@ -25,8 +25,13 @@ from typing import Any
 
 
 def commands(cubes: Sequence[str], episodes: int = 3) -> dict[str, list[str]]:
-    """Export file name -> the command's arguments (after the run directory): diagnose, probe, one per cube."""
-    out = {"diagnose.json": ["diagnose", "--json"], "probe.json": ["probe", "--json"]}
+    """Export file name -> the command's arguments (after the run directory).
+
+    diagnose, probe, the final checkpoint from home (``eval-final.json``: the goal suite's start, with every
+    per-goal field of the current evaluation, such as how far each goal's cube moved) and one from near each cube.
+    """
+    out = {"diagnose.json": ["diagnose", "--json"], "probe.json": ["probe", "--json"],
+           "eval-final.json": ["eval", "--episodes", str(episodes), "--json"]}
     for cube in cubes:
         out[f"eval-start-{cube}.json"] = ["eval", "--episodes", str(episodes), "--start", cube, "--json"]
     return out
