@@ -166,7 +166,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "method are grouped by label)")
     p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
     p.add_argument("--focus", default=None, help="also write the focus plot here")
-    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables")
+    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and "
+                   "<TABLE>_reach_outcomes.md/.json where runs have an eval-final.json)")
     p.add_argument("--compare", default=None, metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
@@ -176,6 +177,7 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 def _plot(args: argparse.Namespace) -> int:
     from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.results import collect, results_table, table_markdown, write_tables
 
@@ -192,6 +194,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_compare(diffs, f"{args.table}_vs_{_slug(args.compare)}")
         print("\n" + compare_markdown(diffs))
+    if outcomes := outcome_rows(groups):  # runs measured by --diagnostics' eval-final.json
+        if args.table:
+            out += write_outcomes(outcomes, f"{args.table}_reach_outcomes")
+        print("\n" + outcomes_markdown(outcomes))
     print("\nwrote: " + ", ".join(str(f) for f in out))
     return 0
 

@@ -1,0 +1,80 @@
+"""How each method's reaches end at its last checkpoint: reached, cube knocked away, or short.
+
+Why: a reaching goal is met when the end effector ends within
+``REACH_RADIUS`` of the cube where the cube is then, and its goal image puts
+the hand 6 cm from the cube, so a miss is either an arm that stops a few
+centimetres off or one that hits the cube on its way. Success and the final
+distance alone do not tell the two apart; the evaluation's ``cube_moves``
+(how far the goal's cube got from its start) does. The table reads each
+run's ``eval-final.json`` (``poel eval RUN --episodes 3 --json``, written by
+``poel experiment --diagnostics``); runs without one are left out.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+#: A cube that moved more than this (m, mean over a goal's episodes) was knocked, not left where it was.
+KNOCKED_M = 0.02
+FINAL_EVAL = "eval-final.json"
+
+
+def reach_outcomes(result: Mapping[str, Any], knocked: float = KNOCKED_M) -> dict[str, list[float]]:
+    """One evaluation's reaching goals by outcome: ``reached`` / ``knocked`` / ``short`` -> final distances (m).
+
+    ``reached``: every episode met the goal; otherwise ``knocked`` when the goal's cube moved more than
+    ``knocked`` on average, else ``short``.
+    """
+    out: dict[str, list[float]] = {"reached": [], "knocked": [], "short": []}
+    moves = result.get("cube_moves") or {}
+    for name, success in result["goals"].items():
+        if name not in moves or not name.startswith("reach"):
+            continue
+        kind = "reached" if success >= 1.0 else ("knocked" if moves[name] > knocked else "short")
+        out[kind].append(float(result["distances"][name]))
+    return out
+
+
+def outcome_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
+    """Per method (group of runs): runs with an ``eval-final.json``, reaching goals and their outcomes."""
+    rows = []
+    for label, runs in groups.items():
+        found = [json.loads(p.read_text()) for r in runs if (p := Path(r["path"]) / FINAL_EVAL).exists()]
+        if not found:
+            continue
+        merged: dict[str, list[float]] = {"reached": [], "knocked": [], "short": []}
+        for result in found:
+            for kind, dists in reach_outcomes(result).items():
+                merged[kind] += dists
+        rows.append({"method": label, "runs": len(found), "goals": sum(len(v) for v in merged.values()),
+                     **{kind: len(v) for kind, v in merged.items()}, "short_distances": sorted(merged["short"])})
+    return rows
+
+
+def outcomes_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The table, with a note on what each column counts."""
+    lines = ["| method | runs | reaching goals | all episodes reached | cube knocked away | short, cube still "
+             "(mean final distance, m) |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        d = r["short_distances"]
+        span = f" ({d[0]:.3f})" if len(d) == 1 else (f" ({d[0]:.3f}-{d[-1]:.3f})" if d else "")
+        lines.append(f"| {r['method']} | {r['runs']} | {r['goals']} | {r['reached']} | {r['knocked']} | "
+                     f"{r['short']}{span} |")
+    lines.append("")
+    lines.append(f"Reaching goals at each run's last checkpoint ({FINAL_EVAL}), per run and goal: every episode "
+                 f"reached; not every one, and the goal's cube moved more than {KNOCKED_M * 100:.0f} cm on average "
+                 "(knocked away); not every one, the cube still (short).")
+    return "\n".join(lines)
+
+
+def write_outcomes(rows: Sequence[Mapping[str, Any]], out_stem: str | Path) -> list[Path]:
+    """``<stem>.md`` and ``<stem>.json``."""
+    stem = Path(out_stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    md, js = stem.with_suffix(".md"), stem.with_suffix(".json")
+    md.write_text(outcomes_markdown(rows) + "\n")
+    js.write_text(json.dumps(list(rows), indent=2) + "\n")
+    return [md, js]
