@@ -17,8 +17,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-#: A cube that moved more than this (m, mean over a goal's episodes) was knocked, not left where it was.
-KNOCKED_M = 0.02
+from .diagnose import MOVED
+
+#: A cube that moved more than this (m, mean over a goal's episodes) was knocked, not left where it was:
+#: the threshold ``poel diagnose`` counts a moved cube by.
+KNOCKED_M = MOVED
 FINAL_EVAL = "eval-final.json"
 
 
