@@ -6,10 +6,10 @@ import json
 
 import pytest
 from poel_trainer.experiment.compare import compare
-from poel_trainer.experiment.results import collect
+from poel_trainer.experiment.results import apply_names, collect, parse_names
 from poel_trainer.run.config import resolve_config
 
-from poel_core.errors import PoelError
+from poel_core.errors import ConfigError, PoelError
 
 
 def _run(path, seed, overrides=(), drop=()):
@@ -46,3 +46,35 @@ def test_a_key_set_away_from_its_default_splits_even_when_older_runs_lack_it(tmp
     runs = [_run(tmp_path / "old", 0, drop=["agent.explorer.reward_scale"]),
             _run(tmp_path / "new", 0, ["agent.explorer.reward_scale=std"])]
     assert sorted(collect(runs)) == ['lexa [explorer.reward_scale="none"]', 'lexa [explorer.reward_scale="std"]']
+
+
+def test_names_relabel_groups_and_compare_takes_them(tmp_path):
+    runs = [_run(tmp_path / "g" / "a0", 0), _run(tmp_path / "g" / "a1", 1),
+            _run(tmp_path / "h" / "b0", 0, ["agent.achiever.gamma=0.9"]),
+            _run(tmp_path / "h" / "b1", 1, ["agent.achiever.gamma=0.9"])]
+    names = parse_names([f"LEXA={tmp_path}/g/a*", "low discount=b*"])  # path glob, then a directory-name glob
+    groups = apply_names(collect(runs), names)
+    assert {k: len(v) for k, v in groups.items()} == {"LEXA": 2, "low discount": 2}
+    assert [row["baseline"] for row in compare(groups, "LEXA")] == ["LEXA"]
+    assert list(apply_names(collect(runs[:2]), [])) == ["lexa"]  # no names: the automatic labels
+
+
+def test_a_name_never_pools_two_conditions_and_a_typo_is_reported(tmp_path):
+    runs = [_run(tmp_path / "a0", 0), _run(tmp_path / "b0", 0, ["agent.achiever.gamma=0.9"])]
+    with pytest.raises(PoelError, match="would pool runs of two conditions"):
+        apply_names(collect(runs), parse_names(["all=*"]))
+    with pytest.raises(ConfigError, match="matched no run directory: x=lexa-s\\*"):
+        apply_names(collect(runs), parse_names(["A=a0", "x=lexa-s*"]))
+    with pytest.raises(ConfigError, match="is not NAME=GLOB"):
+        parse_names(["LEXA"])
+
+
+def test_plot_cli_names_reach_the_tables(tmp_path, capsys):
+    from poel_core.cli.main import main
+
+    runs = [str(_run(tmp_path / "a0", 0)), str(_run(tmp_path / "a1", 1))]
+    assert main(["plot", *runs, "-o", str(tmp_path / "f.png"), "--table", str(tmp_path / "t"),
+                 "--name", "LEXA (q1)=a*"]) == 0
+    assert "| LEXA (q1) | 2 |" in (tmp_path / "t.md").read_text()
+    assert main(["plot", *runs, "-o", str(tmp_path / "f.png"), "--name", "broken"]) == 2
+    assert "is not NAME=GLOB" in capsys.readouterr().err

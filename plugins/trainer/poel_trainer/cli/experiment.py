@@ -173,15 +173,20 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
     p.add_argument("--last", type=int, default=1, metavar="K",
                    help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
+    p.add_argument("--name", action="append", default=[], metavar="NAME=GLOB",
+                   help="label the runs GLOB matches NAME in the figures and tables (repeatable, first match wins; "
+                   "a GLOB without '/' matches the directory name), e.g. --name 'POEL-blue=docs/results/g/poel-blue-s*'"
+                   "; --compare then takes a NAME")
 
 
 def _plot(args: argparse.Namespace) -> int:
     from ..experiment.compare import compare, compare_markdown, write_compare
     from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
-    from ..experiment.results import collect, results_table, table_markdown, write_tables
+    from ..experiment.results import apply_names, collect, parse_names, results_table, table_markdown, write_tables
 
-    groups = collect(args.runs)
+    names = parse_names(args.name)  # a malformed --name fails before any run is read
+    groups = apply_names(collect(args.runs), names)
     diffs = compare(groups, args.compare, last=args.last) if args.compare else None  # a bad baseline fails first
     out = [figure2(groups, args.output)]
     if args.focus:

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import csv
+import fnmatch
 import io
 import json
+import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from poel_core.errors import PoelError
+from poel_core.errors import ConfigError, PoelError
 
 #: Objects of the focus columns: fraction of explorer steps with the end effector within 15 cm.
 FOCUS_OBJECTS = ("red_cube", "green_cube", "blue_cube")
@@ -247,6 +249,60 @@ def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
                 tag = ", ".join(f"{_short(k)}={cfg.get(k, '-')}" for k in differ)
                 run["label"] = f"{label} [{tag}]" if not label.endswith("]") else f"{label[:-1]}; {tag}]"
             out.setdefault(run["label"], []).append(run)
+    return out
+
+
+def parse_names(specs: Iterable[str]) -> list[tuple[str, str]]:
+    """``["LEXA=docs/results/g/lexa-s*"]`` -> ``[("LEXA", "docs/results/g/lexa-s*")]``, checked."""
+    out = []
+    for spec in specs:
+        name, sep, pattern = spec.partition("=")
+        if not sep or not name.strip() or not pattern.strip():
+            raise ConfigError(f"--name {spec!r} is not NAME=GLOB",
+                              "e.g. --name 'POEL-blue=docs/results/grid/poel-blue-s*' (quote the glob)")
+        out.append((name.strip(), pattern.strip()))
+    return out
+
+
+def _matches(path: str, pattern: str) -> bool:
+    """A glob with a ``/`` matches the run's path as given; one without, its directory name."""
+    path = os.path.normpath(path)
+    if "/" in pattern:
+        return fnmatch.fnmatchcase(path, os.path.normpath(pattern))
+    return fnmatch.fnmatchcase(os.path.basename(path), pattern)
+
+
+def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[str, str]]
+                ) -> dict[str, list[dict[str, Any]]]:
+    """Groups relabelled by ``(NAME, GLOB)`` pairs: a run takes the first NAME whose GLOB matches it.
+
+    Why a check: a name must not pool runs that :func:`collect` kept apart
+    (different methods, or one method with different learning settings),
+    because the seeds of one group are read as repeats of one condition.
+    Runs no glob matches keep their automatic label; a glob that matches
+    no run is an error, since it is almost always a typo.
+    """
+    if not names:
+        return groups
+    used = [False] * len(names)
+    out: dict[str, list[dict[str, Any]]] = {}
+    source: dict[str, str] = {}  # new label -> the automatic label it replaces
+    for label, runs in groups.items():
+        for run in runs:
+            new = label
+            for i, (name, pattern) in enumerate(names):
+                if _matches(run["path"], pattern):
+                    new, used[i] = name, True
+                    break
+            if source.setdefault(new, label) != label:
+                raise PoelError(f"--name {new!r} would pool runs of two conditions: {source[new]!r} and {label!r}",
+                                "give each condition its own name (narrow the globs)")
+            run["label"] = new
+            out.setdefault(new, []).append(run)
+    if unused := [f"{n}={g}" for (n, g), u in zip(names, used, strict=True) if not u]:
+        raise ConfigError(f"--name matched no run directory: {', '.join(unused)}",
+                          "check the glob against the run directories given (a glob without '/' matches the "
+                          "directory name)")
     return out
 
 
