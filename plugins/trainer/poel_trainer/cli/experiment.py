@@ -166,8 +166,9 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "method are grouped by label)")
     p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
     p.add_argument("--focus", default=None, help="also write the focus plot here")
-    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and "
-                   "<TABLE>_reach_outcomes.md/.json where runs have an eval-final.json)")
+    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and, where runs "
+                   "have an eval-final.json, <TABLE>_reach_outcomes.md/.json and, with eval-start-<cube>.json, "
+                   "<TABLE>_starts.md/.json: success from home against from near the cube)")
     p.add_argument("--compare", default=None, metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
@@ -184,6 +185,7 @@ def _plot(args: argparse.Namespace) -> int:
     from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.results import apply_names, collect, parse_names, results_table, table_markdown, write_tables
+    from ..experiment.starts import start_rows, starts_markdown, write_starts
 
     names = parse_names(args.name)  # a malformed --name fails before any run is read
     groups = apply_names(collect(args.runs), names)
@@ -203,6 +205,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_outcomes(outcomes, f"{args.table}_reach_outcomes")
         print("\n" + outcomes_markdown(outcomes))
+    if starts := start_rows(groups):  # runs with eval-final.json and eval-start-<cube>.json
+        if args.table:
+            out += write_starts(starts, f"{args.table}_starts")
+        print("\n" + starts_markdown(starts))
     print("\nwrote: " + ", ".join(str(f) for f in out))
     return 0
 
