@@ -57,6 +57,10 @@ def test_names_relabel_groups_and_compare_takes_them(tmp_path):
     assert {k: len(v) for k, v in groups.items()} == {"LEXA": 2, "low discount": 2}
     assert [row["baseline"] for row in compare(groups, "LEXA")] == ["LEXA"]
     assert list(apply_names(collect(runs[:2]), [])) == ["lexa"]  # no names: the automatic labels
+    # the legend and tables follow the order of the names, unnamed groups after them
+    assert list(apply_names(collect(runs), parse_names(["low discount=b*"]))) == ["low discount",
+                                                                           "lexa [achiever.gamma=0.95]"]
+    assert list(apply_names(collect(runs), parse_names(["B=b*", "A=a*"]))) == ["B", "A"]
 
 
 def test_a_name_never_pools_two_conditions_and_a_typo_is_reported(tmp_path):

@@ -280,7 +280,9 @@ def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[s
     (different methods, or one method with different learning settings),
     because the seeds of one group are read as repeats of one condition.
     Runs no glob matches keep their automatic label; a glob that matches
-    no run is an error, since it is almost always a typo.
+    no run is an error, since it is almost always a typo. Named groups come
+    first, in the order of ``names`` (the legend's and the tables' order),
+    then the others as they were.
     """
     if not names:
         return groups
@@ -303,7 +305,8 @@ def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[s
         raise ConfigError(f"--name matched no run directory: {', '.join(unused)}",
                           "check the glob against the run directories given (a glob without '/' matches the "
                           "directory name)")
-    return out
+    order = {name: i for i, (name, _) in reversed(list(enumerate(names)))}
+    return dict(sorted(out.items(), key=lambda kv: order.get(kv[0], len(names))))
 
 
 def mean_se(values: Sequence[float]) -> tuple[float, float]:
