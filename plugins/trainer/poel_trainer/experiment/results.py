@@ -298,7 +298,8 @@ def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[s
                     break
             if source.setdefault(new, label) != label:
                 raise PoelError(f"--name {new!r} would pool runs of two conditions: {source[new]!r} and {label!r}",
-                                "give each condition its own name (narrow the globs)")
+                                "give each condition its own name and narrow the globs: 'poel-blue-s[0-9]' matches "
+                                "seed directories only, 'poel-blue-s*' also matches 'poel-blue-starts-only-s0'")
             run["label"] = new
             out.setdefault(new, []).append(run)
     if unused := [f"{n}={g}" for (n, g), u in zip(names, used, strict=True) if not u]:
