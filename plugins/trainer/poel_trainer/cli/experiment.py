@@ -176,8 +176,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
     p.add_argument("--name", action="append", default=[], metavar="NAME=GLOB",
                    help="label the runs GLOB matches NAME in the figures and tables (repeatable, first match wins; "
-                   "a GLOB without '/' matches the directory name), e.g. --name 'POEL-blue=docs/results/g/poel-blue-s[0-9]'"
-                   "; --compare then takes a NAME")
+                   "a GLOB without '/' matches the directory name), e.g. "
+                   "--name 'POEL-blue=docs/results/g/poel-blue-s[0-9]'; --compare then takes a NAME")
 
 
 def _plot(args: argparse.Namespace) -> int:
