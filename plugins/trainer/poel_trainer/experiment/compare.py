@@ -18,7 +18,6 @@ methods present, so every row of the paper's claim has its ALAN* row too.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
-from .results import final_success
+from .results import final_success, write_md_json
 
 #: The goal categories that belong to one cube (posture belongs to none).
 PURPOSE_CATEGORIES = ("reaching", "pushing", "pick_place")
@@ -142,9 +141,4 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
 
 def write_compare(rows: Sequence[dict[str, Any]], out_stem: str | Path) -> list[Path]:
     """``<stem>.md`` and ``<stem>.json``."""
-    stem = Path(out_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    md, js = stem.with_name(stem.name + ".md"), stem.with_name(stem.name + ".json")
-    md.write_text(compare_markdown(rows) + "\n")
-    js.write_text(json.dumps(list(rows), indent=2))
-    return [md, js]
+    return write_md_json(compare_markdown(rows), rows, out_stem)

@@ -75,9 +75,6 @@ def outcomes_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 def write_outcomes(rows: Sequence[Mapping[str, Any]], out_stem: str | Path) -> list[Path]:
     """``<stem>.md`` and ``<stem>.json``."""
-    stem = Path(out_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    md, js = stem.with_suffix(".md"), stem.with_suffix(".json")
-    md.write_text(outcomes_markdown(rows) + "\n")
-    js.write_text(json.dumps(list(rows), indent=2) + "\n")
-    return [md, js]
+    from .results import write_md_json
+
+    return write_md_json(outcomes_markdown(rows), rows, out_stem)

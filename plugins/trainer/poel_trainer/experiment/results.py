@@ -252,6 +252,16 @@ def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
     return out
 
 
+def write_md_json(markdown: str, rows: Sequence[Any], out_stem: str | Path) -> list[Path]:
+    """``<stem>.md`` (the table as shown) and ``<stem>.json`` (its rows), for every table ``poel plot`` writes."""
+    stem = Path(out_stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    md, js = stem.with_name(stem.name + ".md"), stem.with_name(stem.name + ".json")
+    md.write_text(markdown + "\n")
+    js.write_text(json.dumps(list(rows), indent=2) + "\n")
+    return [md, js]
+
+
 def parse_names(specs: Iterable[str]) -> list[tuple[str, str]]:
     """``["LEXA=docs/results/g/lexa-s*"]`` -> ``[("LEXA", "docs/results/g/lexa-s*")]``, checked."""
     out = []

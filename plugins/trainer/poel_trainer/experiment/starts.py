@@ -75,9 +75,6 @@ def starts_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 def write_starts(rows: Sequence[Mapping[str, Any]], out_stem: str | Path) -> list[Path]:
     """``<stem>.md`` and ``<stem>.json``."""
-    stem = Path(out_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    md, js = stem.with_suffix(".md"), stem.with_suffix(".json")
-    md.write_text(starts_markdown(rows) + "\n")
-    js.write_text(json.dumps(list(rows), indent=2) + "\n")
-    return [md, js]
+    from .results import write_md_json
+
+    return write_md_json(starts_markdown(rows), rows, out_stem)
