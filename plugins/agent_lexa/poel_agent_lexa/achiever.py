@@ -19,6 +19,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from .nets import mlp
+from .world_model import OBJECT_WIDTH, PROPRIO
 
 
 class Distance(nn.Module):
@@ -81,14 +82,37 @@ def max_cosine_reward(embed: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
     return (embed * goal).sum(-1) / m.pow(2)
 
 
-def observation_reward(decoded: torch.Tensor, goal_obs: torch.Tensor) -> torch.Tensor:
-    """-|decoded_t - goal| / sqrt(D), in the decoder's units: (H, N, D) x (N, D) -> (H, N).
+def observation_reward(decoded: torch.Tensor, goal_obs: torch.Tensor,
+                       weight: torch.Tensor | None = None) -> torch.Tensor:
+    """-|w * (decoded_t - goal)| / sqrt(D), in the decoder's units: (H, N, D) x (N, D) [x (D,)] -> (H, N).
 
     For ``state`` observations, whose decoded space is fixed and meaningful:
     the reward keeps its scale while the world model trains, and does not
-    saturate near the goal as cosine does.
+    saturate near the goal as cosine does. ``weight`` (D,), if given, scales
+    each number of the state vector (:func:`goal_weights`); None weighs all alike.
     """
-    return -(decoded - goal_obs).norm(dim=-1) / goal_obs.shape[-1] ** 0.5
+    diff = decoded - goal_obs
+    if weight is not None:
+        diff = diff * weight
+    return -diff.norm(dim=-1) / goal_obs.shape[-1] ** 0.5
+
+
+def goal_weights(obs_dim: int, object_weight: float) -> torch.Tensor | None:
+    """The observation reward's per-number weights (D,): ``object_weight`` on each cube's position (3).
+
+    Why: in the decoder's units a pushing goal's cube is 8% of the squared
+    start-to-goal distance (``poel probe``'s ``goal_reward_parts``), so an
+    achiever that matches the arm's pose and leaves the cube where it was
+    already earns most of the reward, while the pushing test looks at the cube
+    alone. Only the positions are weighted: no success test reads a cube's
+    orientation. None for a weight of 1 (the reward as it was).
+    """
+    if object_weight == 1.0:
+        return None
+    w = torch.ones(obs_dim)
+    for base in range(PROPRIO, obs_dim, OBJECT_WIDTH):
+        w[base:base + 3] = object_weight
+    return w
 
 
 #: Goal rewards computed from embeddings alone (``agent.achiever.reward``), besides ``temporal``.

@@ -22,7 +22,7 @@ from poel_core.errors import ConfigError
 from poel_core.reward import RewardContext
 from poel_core.statetree import to_numpy, to_torch
 
-from .achiever import GOAL_REWARDS, Distance, observation_reward
+from .achiever import GOAL_REWARDS, Distance, goal_weights, observation_reward
 from .behavior import ActorCritic, Learner, draw_noise, train_jointly
 from .memory import keep_freed_memory
 from .reward_scale import TermScales
@@ -116,6 +116,16 @@ class LexaAgent:
         if self.goal_reward == "observation" and spec.obs_mode != "state":
             raise ConfigError("agent.achiever.reward 'observation' compares state vectors; this run sees pixels",
                               "use temporal or cosine with env.obs_mode=pixels")
+        object_weight = float(cfg["achiever"].get("object_weight", 1.0))
+        if not object_weight > 0:
+            raise ConfigError(f"agent.achiever.object_weight must be positive, got {object_weight!r}",
+                              "set agent.achiever.object_weight=1 to weigh the cubes as the rest of the state")
+        if object_weight != 1.0 and self.goal_reward != "observation":
+            raise ConfigError(f"agent.achiever.object_weight weighs the observation reward; this run's achiever "
+                              f"reward is {self.goal_reward!r}",
+                              "set agent.achiever.reward=observation, or drop agent.achiever.object_weight")
+        weight = goal_weights(obs_dim, object_weight) if obs_dim else None
+        self.goal_weight = None if weight is None else weight.to(self.device)  # (D,) or None
         self.achiever = ActorCritic(feat, self.wm.embed_dim, a, cfg["achiever"], "achiever").to(self.device)
         self.distance = Distance(self.wm.embed_dim, cfg["achiever"]["distance"]).to(self.device)
         self.precision = resolve_precision(cfg["precision"], self.device)
@@ -275,7 +285,8 @@ class LexaAgent:
 
         def goal_reward(traj: dict[str, torch.Tensor]) -> torch.Tensor:
             if goal_obs is not None:
-                return observation_reward(self.wm.decoder(traj["feat"][1:]), goal_obs)  # decoded (H, N, D)
+                return observation_reward(self.wm.decoder(traj["feat"][1:]), goal_obs,  # decoded (H, N, D)
+                                          self.goal_weight)
             embed_hat = self.wm.embed_head(traj["feat"][1:])  # (H, N, E)
             if self.goal_reward != "temporal":
                 return GOAL_REWARDS[self.goal_reward](embed_hat, goal)

@@ -36,7 +36,8 @@ PAPER_AGENT: dict[str, Any] = {
                        "reward_scale_floor": 0.1,
                        "reward_options": {"disagreement": {"heads": 10, "units": 400, "layers": 4, "lr": 3e-4}}},
     # reward: temporal (-D(embed_hat, goal)) | cosine | max_cosine (embeddings) | observation (state mode)
-    "achiever": _AC | {"reward": "temporal",
+    # object_weight (observation reward only): each cube's position weighs this many times the rest (achiever.py)
+    "achiever": _AC | {"reward": "temporal", "object_weight": 1.0,
                        "distance": {"units": 128, "layers": 4, "lr": 8e-5, "pairs": 256, "negatives": 0.1,
                                     "clip": 100.0}},
 }

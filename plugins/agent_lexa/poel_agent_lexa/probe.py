@@ -243,6 +243,8 @@ def goal_reward_parts(agent: Any, env: Any, task: str | None) -> dict[str, dict[
     by_cat: dict[str, list[tuple[float, float]]] = {}
     for goal in get_task(task or DEFAULT_TASK).goals(env.scene):
         diff = home - target(goal_observation(env, goal))
+        if agent.goal_weight is not None:
+            diff = diff * agent.goal_weight.cpu().numpy()  # the reward's make-up under agent.achiever.object_weight
         total, objects = float((diff ** 2).sum()), float((diff[CUBE_BASE:] ** 2).sum())  # the arm is [:CUBE_BASE]
         left = -np.sqrt(objects) / np.sqrt(diff.size)  # the observation reward once the arm matches exactly
         by_cat.setdefault(goal.category, []).append((objects / total if total else 0.0, left))
@@ -284,7 +286,8 @@ def value_stats(agent: Any, start: Mapping[str, Any], traj: Mapping[str, Any],
         out[name] = {"mean": float(value.mean()), "std_over_starts": float(value[0].std()),
                      "slope": float(slope.norm(dim=-1).mean())}
     feat = ach["feat"][1:].detach().clone().requires_grad_(True)
-    (slope,) = torch.autograd.grad(observation_reward(agent.wm.decoder(feat), target).sum(), feat)
+    (slope,) = torch.autograd.grad(observation_reward(agent.wm.decoder(feat), target,
+                                                       agent.goal_weight).sum(), feat)
     out["achiever"]["reward_slope"] = float(slope.norm(dim=-1).mean())  # of one step's observation reward
     return out
 

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 import torch
-from poel_agent_lexa.achiever import GOAL_REWARDS, Distance
+from poel_agent_lexa.achiever import GOAL_REWARDS, Distance, goal_weights, observation_reward
 from poel_agent_lexa.agent import LexaAgent
 from poel_trainer.run import checkpoint as ckpt
 from poel_trainer.run.config import resolve_config
@@ -192,6 +192,41 @@ def test_observation_reward_is_a_negative_distance():
     for _ in range(3):
         out = agent.update_on(state_batch(), RewardContext(object_names=NAMES))
         assert np.isfinite(out["achiever/reward"]) and out["achiever/reward"] <= 0.0
+
+
+def test_object_weight_weighs_only_the_cubes_positions():
+    """Weight 3 on each cube's position (3 of its 7 numbers), 1 on the arm and the orientations."""
+    assert goal_weights(29, 1.0) is None
+    w = goal_weights(29, 3.0)
+    assert w.shape == (29,) and torch.equal(w[:8], torch.ones(8))
+    for base in (8, 15, 22):
+        assert torch.equal(w[base:base + 3], torch.full((3,), 3.0)) and torch.equal(w[base + 3:base + 7], torch.ones(4))
+    goal = torch.zeros(2, 29)
+    cube_off, arm_off = goal.clone(), goal.clone()
+    cube_off[:, 22] = 1.0  # the blue cube 1 unit off the goal
+    arm_off[:, 0] = 1.0  # a joint 1 unit off
+    d_cube, d_arm = observation_reward(cube_off[None], goal, w), observation_reward(arm_off[None], goal, w)
+    assert torch.allclose(d_cube, 3.0 * d_arm)  # the same error costs three times as much on a cube
+    assert torch.allclose(observation_reward(cube_off[None], goal), d_arm)  # and the same without weights
+
+
+def test_object_weight_changes_the_achievers_reward():
+    plain = smoke_agent(STATE, 0, "agent.achiever.reward=observation")
+    a = plain.update_on(state_batch(), RewardContext(object_names=NAMES))  # before the next agent reseeds torch
+    weighted = smoke_agent(STATE, 0, "agent.achiever.reward=observation", "agent.achiever.object_weight=3")
+    b = weighted.update_on(state_batch(), RewardContext(object_names=NAMES))
+    assert plain.goal_weight is None and weighted.goal_weight[8] == 3.0
+    assert a["wm/loss"] == pytest.approx(b["wm/loss"])  # the same model step: the weight is the achiever's alone
+    assert b["achiever/reward"] < a["achiever/reward"] <= 0.0  # cubes' errors now cost more
+
+
+@pytest.mark.parametrize(("overrides", "match"), [
+    (("agent.achiever.reward=observation", "agent.achiever.object_weight=0"), "must be positive"),
+    (("agent.achiever.reward=temporal", "agent.achiever.object_weight=3"), "reward=observation"),
+])
+def test_object_weight_refuses_what_it_cannot_mean(overrides, match):
+    with pytest.raises(ConfigError, match=match):
+        smoke_agent(STATE, 0, *overrides)
 
 
 def test_observation_reward_refuses_pixels():
