@@ -32,6 +32,10 @@ itself, on windows sampled from the run's own replay:
   world model predicts the move open-loop from the recorded actions
   (:mod:`poel_agent_lexa.cube_motion`); without that, no achiever can learn
   to push in imagination.
+* **goal_imagination**: each reaching, pushing and pick-and-place goal's
+  episode from home, real and imagined open loop by the achiever, scored by
+  the goal's distance (:mod:`poel_agent_lexa.goal_imagination`): whether the
+  achiever fails in its own model too, or only in the world.
 * **goal_reward_parts**: for each goal category, the share of the
   achiever's observation-reward distance (decoder targets, from the home
   start to the goal's observation) that is the objects' and not the arm's,
@@ -125,6 +129,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
     from poel_core.reward import RewardContext
 
     from .cube_motion import cube_motion, tensors
+    from .goal_imagination import goal_imagination
     from .recon_parts import recon_parts
     from .rssm import RSSM
 
@@ -147,6 +152,8 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
         agent = make_agent(meta["agent"], spec, cfg, "cpu", int(meta["seed"]))
         agent.load_state_dict(state["agent"])
         parts = goal_reward_parts(agent, env, meta.get("task"))
+        torch.manual_seed(seed)  # the real episodes' posterior is a sample
+        imagined_goals = goal_imagination(agent, env, meta.get("task"))  # before the seed below: later draws unchanged
     finally:
         env.close()
     names = list(spec.object_names)
@@ -217,6 +224,7 @@ def probe(run_dir: str | Path, windows: int = 256, recent: int = 600, seed: int 
                                "elsewhere_mean": float(r[~near].mean())}
     out["cube_motion"] = cube_motion(agent, eps, length, _cube_position, EE)
     out["goal_reward_parts"] = parts
+    out["goal_imagination"] = imagined_goals
     out["values"] = {name: {k: float(np.mean([v[name][k] for v in val_l])) for k in val_l[0][name]}
                      for name in val_l[0]}
     # last, so the numbers above keep their random draws
@@ -320,6 +328,15 @@ def _table(res: dict[str, Any]) -> str:
     for cat, v in res.get("goal_reward_parts", {}).items():
         lines.append(f"  achiever reward from home, {cat}: objects {v['objects_share']:.0%} of the squared distance; "
                      f"reward left with the arm matched {v['reward_left_by_objects']:.2f}")
+    for key, v in res.get("goal_imagination", {}).items():
+        lines.append(f"  achiever from home, {key} ({v['goals']} goals): goal distance real {v['real_start_m']:.3f} -> "
+                     f"{v['real_final_m']:.3f} m (success {v['success']:.2f}), imagined {v['imagined_start_m']:.3f} -> "
+                     f"{v['imagined_final_m']:.3f} m, posterior at the end {v['tracked_final_m']:.3f} m; cube moved "
+                     f"{v['real_cube_moved_m']:.3f} m real, {v['imagined_cube_moved_m']:.3f} m imagined; scripted "
+                     f"actions: real {v['scripted_real_final_m']:.3f} m, "
+                     f"imagined {v['scripted_imagined_final_m']:.3f} m "
+                     f"(hand {v['scripted_imagined_ee_error_m']:.3f} m off at the end, "
+                     f"{v.get('scripted_imagined_ee_error_horizon_m', float('nan')):.3f} m after the horizon)")
     for name, v in res.get("values", {}).items():
         extra = f", one step's reward slope {v['reward_slope']:.3f}" if "reward_slope" in v else ""
         lines.append(f"  {name} value: mean {v['mean']:.1f}, std over starts {v['std_over_starts']:.2f}, "

@@ -52,6 +52,10 @@ def test_probe_of_a_poel_run_reports_heads_imagination_and_disagreement(poel_run
         v = res["values"][name]
         assert np.isfinite(v["mean"]) and v["std_over_starts"] >= 0 and v["slope"] >= 0
     assert res["values"]["achiever"]["reward_slope"] > 0  # the observation reward varies along the features
+    imagined = res["goal_imagination"]
+    assert {"reaching/blue_cube", "pushing/blue_cube", "pick_place/green_cube"} <= set(imagined)
+    assert imagined["pushing/blue_cube"]["goals"] == 4 and imagined["reaching/blue_cube"]["goals"] == 1
+    assert all(np.isfinite(v["imagined_final_m"]) and 0.0 <= v["success"] <= 1.0 for v in imagined.values())
     parts = res["recon_parts"]
     for group in ("arm", "cube_position", "cube_orientation"):
         assert parts[f"{group}_nats"] > 0 and 0 < parts[f"{group}_error"] < 10
