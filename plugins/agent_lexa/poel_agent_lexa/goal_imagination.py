@@ -68,6 +68,7 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
     obs, info = env.reset(seed=seed)
     start_state = SimState.from_dict(info["state"])
     state = None
+    real_hand = [np.linalg.norm(start_state.ee_position - start_state.position(goal.object))]
     with torch.no_grad():
         for t in range(env.episode_length):
             action, state = agent.act(obs, state, mode="eval", goal=goal_obs)
@@ -75,7 +76,9 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
                 first, _, goal_vec = state  # the posterior after the first observation, before any action
                 first = {key: v.clone() for key, v in first.items()}
             obs, _, _, _, info = env.step(action)
-        end_state = SimState.from_dict(info["state"])
+            now = SimState.from_dict(info["state"])
+            real_hand.append(np.linalg.norm(now.ee_position - now.position(goal.object)))
+        end_state = now
         # the last observation filtered in, so the posterior decodes the episode's end
         latent, prev, _ = state
         embed = wm.embed({key: v.unsqueeze(0) for key, v in agent._obs(obs).items()})
@@ -89,12 +92,16 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
             decoded.append(wm.to_state(wm.decoder(RSSM.feat(imag)))[0].numpy())
     scene = env.scene
     imagined = [decoded_distance(goal, d, names, scene) for d in decoded]
+    cube = slice(CUBE_BASE + CUBE_WIDTH * k, CUBE_BASE + CUBE_WIDTH * k + 3)
+    imagined_hand = [np.linalg.norm(d[EE] - d[cube]) for d in decoded]
     real_move = np.linalg.norm(end_state.position(goal.object)[:2] - start_state.position(goal.object)[:2])
     return {"real_start_m": goal.distance(start_state, scene), "real_final_m": goal.distance(end_state, scene),
             "success": float(goal.success(end_state, scene)),
             "imagined_start_m": imagined[0], "imagined_final_m": imagined[-1], "imagined_min_m": min(imagined),
             "tracked_final_m": decoded_distance(goal, tracked, names, scene),
             "real_cube_moved_m": float(real_move),
+            # the hand's closest approach to the goal's cube: does the arm go to the cube at all?
+            "real_closest_hand_m": float(min(real_hand)), "imagined_closest_hand_m": float(min(imagined_hand)),
             "imagined_cube_moved_m": float(np.linalg.norm(_cube_xy(decoded[-1], k) - _cube_xy(decoded[0], k)))}
 
 

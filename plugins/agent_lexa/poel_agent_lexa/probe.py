@@ -332,8 +332,10 @@ def _table(res: dict[str, Any]) -> str:
         lines.append(f"  achiever from home, {key} ({v['goals']} goals): goal distance real {v['real_start_m']:.3f} -> "
                      f"{v['real_final_m']:.3f} m (success {v['success']:.2f}), imagined {v['imagined_start_m']:.3f} -> "
                      f"{v['imagined_final_m']:.3f} m, posterior at the end {v['tracked_final_m']:.3f} m; cube moved "
-                     f"{v['real_cube_moved_m']:.3f} m real, {v['imagined_cube_moved_m']:.3f} m imagined; scripted "
-                     f"actions: real {v['scripted_real_final_m']:.3f} m, "
+                     f"{v['real_cube_moved_m']:.3f} m real, {v['imagined_cube_moved_m']:.3f} m imagined; hand at "
+                     f"its closest {v['real_closest_hand_m']:.3f} m real, "
+                     f"{v['imagined_closest_hand_m']:.3f} m imagined; scripted actions: real "
+                     f"{v['scripted_real_final_m']:.3f} m, "
                      f"imagined {v['scripted_imagined_final_m']:.3f} m "
                      f"(hand {v['scripted_imagined_ee_error_m']:.3f} m off at the end, "
                      f"{v.get('scripted_imagined_ee_error_horizon_m', float('nan')):.3f} m after the horizon)")

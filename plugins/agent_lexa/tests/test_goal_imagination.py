@@ -60,3 +60,4 @@ def test_goal_episode_scores_the_real_and_the_imagined_episode(env, agent):
     for key in ("imagined_start_m", "imagined_final_m", "imagined_min_m", "tracked_final_m"):
         assert np.isfinite(row[key]) and row[key] >= 0
     assert row["imagined_min_m"] <= min(row["imagined_start_m"], row["imagined_final_m"])
+    assert 0 <= row["real_closest_hand_m"] < 1.0 and 0 <= row["imagined_closest_hand_m"]
