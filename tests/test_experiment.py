@@ -111,6 +111,12 @@ def test_two_run_grid_on_local_ray(tmp_path, capsys):
     assert main(["plot", str(root / "poel-blue-s0"), str(root / "lexa-s0"), "-o", str(fig), "--focus",
                  str(tmp_path / "focus.png"), "--table", str(tmp_path / "t")]) == 0
     assert fig.stat().st_size > 0 and (tmp_path / "t.md").exists()
+    # the exported runs' probe.json carries the achiever's goal episodes: the imagination table
+    assert "pushing/blue_cube" in json.loads((exp / "lexa-s0" / "probe.json").read_text())["goal_imagination"]
+    assert main(["plot", str(exp / "poel-blue-s0"), str(exp / "lexa-s0"), "-o", str(fig), "--table",
+                 str(tmp_path / "e")]) == 0
+    rows = json.loads((tmp_path / "e_imagination.json").read_text())
+    assert {(r["method"], r["group"]) for r in rows} >= {("lexa", "pushing/blue"), ("lexa", "pushing/green")}
 
 
 def test_plot_rejects_non_run_dir(tmp_path):

@@ -168,7 +168,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--focus", default=None, help="also write the focus plot here")
     p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and, where runs "
                    "have an eval-final.json, <TABLE>_reach_outcomes.md/.json and, with eval-start-<cube>.json, "
-                   "<TABLE>_starts.md/.json: success from home against from near the cube)")
+                   "<TABLE>_starts.md/.json: success from home against from near the cube; where probe.json has "
+                   "goal_imagination, <TABLE>_imagination.md/.json: the achiever's pushes real and imagined)")
     p.add_argument("--compare", default=None, metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
@@ -182,6 +183,7 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 def _plot(args: argparse.Namespace) -> int:
     from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.imagination import imagination_markdown, imagination_rows, write_imagination
     from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.results import apply_names, collect, parse_names, results_table, table_markdown, write_tables
@@ -209,6 +211,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_starts(starts, f"{args.table}_starts")
         print("\n" + starts_markdown(starts))
+    if imagined := imagination_rows(groups):  # runs whose probe.json has goal_imagination
+        if args.table:
+            out += write_imagination(imagined, f"{args.table}_imagination")
+        print("\n" + imagination_markdown(imagined))
     print("\nwrote: " + ", ".join(str(f) for f in out))
     return 0
 
