@@ -29,17 +29,15 @@ from typing import Any
 
 import numpy as np
 
+from .probe import EE, _cube_position
+
 #: The goal categories whose success depends on a cube; posture goals move none.
 CATEGORIES = ("reaching", "pushing", "pick_place")
-#: Positions in the decoded state vector (world_model.PROPRIO, OBJECT_WIDTH): end effector, cube k.
-EE = slice(5, 8)
-CUBE_BASE, CUBE_WIDTH = 8, 7
 
 
 def decoded_distance(goal: Any, decoded: np.ndarray, names: Sequence[str], scene: Any) -> float:
     """:meth:`Goal.distance` for a decoded state vector (D,) instead of a ground-truth state."""
-    k = list(names).index(goal.object)
-    cube = decoded[CUBE_BASE + CUBE_WIDTH * k: CUBE_BASE + CUBE_WIDTH * k + 3]
+    cube = decoded[_cube_position(list(names).index(goal.object))]
     if goal.category == "reaching":
         return float(np.linalg.norm(decoded[EE] - cube))
     if goal.category == "pushing":
@@ -47,10 +45,6 @@ def decoded_distance(goal: Any, decoded: np.ndarray, names: Sequence[str], scene
     if goal.category == "pick_place":
         return float(np.linalg.norm(cube[:2] - np.asarray(scene.box(goal.box).position)[:2]))
     raise ValueError(f"no decoded distance for category {goal.category!r}")
-
-
-def _cube_xy(decoded: np.ndarray, k: int) -> np.ndarray:
-    return decoded[CUBE_BASE + CUBE_WIDTH * k: CUBE_BASE + CUBE_WIDTH * k + 2]
 
 
 def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndarray],
@@ -79,10 +73,7 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
             now = SimState.from_dict(info["state"])
             real_hand.append(np.linalg.norm(now.ee_position - now.position(goal.object)))
         end_state = now
-        # the last observation filtered in, so the posterior decodes the episode's end
-        latent, prev, _ = state
-        embed = wm.embed({key: v.unsqueeze(0) for key, v in agent._obs(obs).items()})
-        latent, _ = rssm.obs_step(latent, prev, embed)
+        _, (latent, _, _) = agent.act(obs, state, mode="eval", goal=goal_obs)  # the last observation filtered in
         tracked = wm.to_state(wm.decoder(RSSM.feat(latent)))[0].numpy()  # (D,)
         imag = first
         decoded = [wm.to_state(wm.decoder(RSSM.feat(imag)))[0].numpy()]
@@ -92,7 +83,7 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
             decoded.append(wm.to_state(wm.decoder(RSSM.feat(imag)))[0].numpy())
     scene = env.scene
     imagined = [decoded_distance(goal, d, names, scene) for d in decoded]
-    cube = slice(CUBE_BASE + CUBE_WIDTH * k, CUBE_BASE + CUBE_WIDTH * k + 3)
+    cube = _cube_position(k)
     imagined_hand = [np.linalg.norm(d[EE] - d[cube]) for d in decoded]
     real_move = np.linalg.norm(end_state.position(goal.object)[:2] - start_state.position(goal.object)[:2])
     return {"real_start_m": goal.distance(start_state, scene), "real_final_m": goal.distance(end_state, scene),
@@ -102,7 +93,7 @@ def goal_episode(agent: Any, env: Any, goal: Any, goal_obs: Mapping[str, np.ndar
             "real_cube_moved_m": float(real_move),
             # the hand's closest approach to the goal's cube: does the arm go to the cube at all?
             "real_closest_hand_m": float(min(real_hand)), "imagined_closest_hand_m": float(min(imagined_hand)),
-            "imagined_cube_moved_m": float(np.linalg.norm(_cube_xy(decoded[-1], k) - _cube_xy(decoded[0], k)))}
+            "imagined_cube_moved_m": float(np.linalg.norm(decoded[-1][cube][:2] - decoded[0][cube][:2]))}
 
 
 def scripted_episode(agent: Any, env: Any, goal: Any) -> dict[str, float]:
