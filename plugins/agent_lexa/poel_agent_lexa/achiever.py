@@ -19,7 +19,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from .nets import mlp
-from .world_model import OBJECT_WIDTH, PROPRIO
+from .world_model import OBJECT_WIDTH, POSITION_WIDTH, PROPRIO
 
 
 class Distance(nn.Module):
@@ -98,7 +98,7 @@ def observation_reward(decoded: torch.Tensor, goal_obs: torch.Tensor,
 
 
 def goal_weights(obs_dim: int, object_weight: float) -> torch.Tensor | None:
-    """The observation reward's per-number weights (D,): ``object_weight`` on each cube's position (3).
+    """The observation reward's per-number weights (D,): ``object_weight`` on each cube's position.
 
     Why: in the decoder's units a pushing goal's cube is 8% of the squared
     start-to-goal distance (``poel probe``'s ``goal_reward_parts``), so an
@@ -111,7 +111,7 @@ def goal_weights(obs_dim: int, object_weight: float) -> torch.Tensor | None:
         return None
     w = torch.ones(obs_dim)
     for base in range(PROPRIO, obs_dim, OBJECT_WIDTH):
-        w[base:base + 3] = object_weight
+        w[base:base + POSITION_WIDTH] = object_weight
     return w
 
 

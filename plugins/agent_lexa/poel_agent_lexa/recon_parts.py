@@ -17,7 +17,7 @@ from typing import Any
 import torch
 
 from .rssm import RSSM
-from .world_model import OBJECT_WIDTH, PROPRIO
+from .world_model import OBJECT_WIDTH, POSITION_WIDTH, PROPRIO
 
 
 def recon_parts(wm: Any, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
@@ -34,8 +34,8 @@ def recon_parts(wm: Any, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
     d = diff.shape[-1]
     per_object = torch.arange(d - PROPRIO) % OBJECT_WIDTH  # (D - 8,)
     groups = {"arm": torch.arange(d) < PROPRIO,
-              "cube_position": torch.cat([torch.zeros(PROPRIO, dtype=torch.bool), per_object < 3]),
-              "cube_orientation": torch.cat([torch.zeros(PROPRIO, dtype=torch.bool), per_object >= 3])}
+              "cube_position": torch.cat([torch.zeros(PROPRIO, dtype=torch.bool), per_object < POSITION_WIDTH]),
+              "cube_orientation": torch.cat([torch.zeros(PROPRIO, dtype=torch.bool), per_object >= POSITION_WIDTH])}
     nats = 0.5 * diff.pow(2).reshape(-1, d).mean(0)  # (D,)
     raw = (diff / wm.scale).abs().reshape(-1, d)  # (B*T, D), in m or rad
     out: dict[str, float] = {}

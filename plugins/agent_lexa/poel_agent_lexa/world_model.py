@@ -38,8 +38,9 @@ from .rssm import RSSM, State
 
 #: The proprioception's length at the front of the state vector (free joints, gripper, end effector).
 PROPRIO = 8
-#: Numbers per object in the state vector: position (3), quaternion (4).
+#: Numbers per object in the state vector: position (POSITION_WIDTH = 3), then quaternion (4).
 OBJECT_WIDTH = 7
+POSITION_WIDTH = 3
 
 
 def state_vector(obs: Mapping[str, torch.Tensor]) -> torch.Tensor:
@@ -76,7 +77,7 @@ class WorldModel(nn.Module):
                                   f"set agent.model.{key}=1 to weigh those numbers little, say")
         if obs_mode != "pixels":
             s, o, q = self.state_scale, self.object_scale, self.orientation_scale
-            per_object = [o] * 3 + [q] * (OBJECT_WIDTH - 3)
+            per_object = [o] * POSITION_WIDTH + [q] * (OBJECT_WIDTH - POSITION_WIDTH)
             vec = [s] * PROPRIO + per_object * ((obs_dim - PROPRIO) // OBJECT_WIDTH)
             # not persistent: it is config, and checkpoints written before it existed load unchanged
             self.register_buffer("scale", torch.tensor(vec), persistent=False)  # (D,)

@@ -61,3 +61,18 @@ def test_goal_episode_scores_the_real_and_the_imagined_episode(env, agent):
         assert np.isfinite(row[key]) and row[key] >= 0
     assert row["imagined_min_m"] <= min(row["imagined_start_m"], row["imagined_final_m"])
     assert 0 <= row["real_closest_hand_m"] < 1.0 and 0 <= row["imagined_closest_hand_m"]
+
+
+def test_the_probes_torch_free_slices_match_the_world_models_layout(env):
+    """probe.py writes the state vector's layout out (the CLI loads it without torch): it must not drift."""
+    from poel_agent_lexa import probe
+    from poel_agent_lexa.world_model import OBJECT_WIDTH, PROPRIO
+
+    assert (probe.CUBE_BASE, probe.CUBE_WIDTH) == (PROPRIO, OBJECT_WIDTH)
+    obs, info = env.reset(seed=0)
+    vec = state_vector({k: torch.as_tensor(np.asarray(v)).float() for k, v in obs.items()}).numpy()
+    state = SimState.from_dict(info["state"])
+    assert vec[probe.EE] == pytest.approx(state.ee_position, abs=1e-5)
+    names = EnvSpec.from_env(env).object_names
+    for i, name in enumerate(names):
+        assert vec[probe._cube_position(i)] == pytest.approx(state.objects[name].position, abs=1e-5)

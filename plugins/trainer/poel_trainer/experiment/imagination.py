@@ -12,12 +12,13 @@ achiever that has not learnt to push in its own model.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .results import read_record
 
 #: The goal category compared (reaching is learnt by every method, pick-and-place by none).
 CATEGORY = "pushing"
@@ -29,11 +30,8 @@ COLUMNS = {"real_final_m": "cube to target, real", "imagined_final_m": "imagined
 
 
 def _goal_imagination(run: Mapping[str, Any]) -> dict[str, Any] | None:
-    path = Path(run["path"]) / "probe.json"
-    if not path.exists():
-        return None
-    data = json.loads(path.read_text())
-    return (data[0] if isinstance(data, list) else data).get("goal_imagination")
+    probe = read_record(Path(run["path"]) / "probe.json")
+    return probe.get("goal_imagination") if probe else None
 
 
 def imagination_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:

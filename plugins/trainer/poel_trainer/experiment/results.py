@@ -143,6 +143,19 @@ def focus_from_rows(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
     return out
 
 
+def read_record(path: Path) -> dict[str, Any] | None:
+    """One JSON record written beside a run (``probe.json``, ``eval-*.json``), or None where absent.
+
+    Why a list is accepted: ``poel probe --json`` and ``poel eval --json``
+    print one record per run given, so a file written from one run holds a
+    one-element list.
+    """
+    if not path.exists():
+        return None
+    data = json.loads(path.read_text())
+    return data[0] if isinstance(data, list) else data
+
+
 def load_run(path: str | Path) -> dict[str, Any]:
     """One run: label, evaluation curve (step -> group success) and whole-run focus metrics.
 

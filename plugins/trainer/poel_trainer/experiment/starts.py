@@ -11,7 +11,6 @@ counted for a cube only when both exist and evaluate the same checkpoint.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,16 +18,10 @@ from typing import Any
 import numpy as np
 
 from .outcomes import FINAL_EVAL
+from .results import read_record
 
 #: The goal groups compared, each read for the cube the episodes started near.
 GROUPS = ("reaching", "pushing", "pick_place")
-
-
-def _read(path: Path) -> dict[str, Any] | None:
-    if not path.exists():
-        return None
-    data = json.loads(path.read_text())
-    return data[0] if isinstance(data, list) else data
 
 
 def start_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
@@ -37,11 +30,11 @@ def start_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[s
     for label, runs in groups.items():
         pairs: dict[str, list[tuple[dict[str, float], dict[str, float]]]] = {}
         for run in runs:
-            home = _read(Path(run["path"]) / FINAL_EVAL)
+            home = read_record(Path(run["path"]) / FINAL_EVAL)
             if home is None:
                 continue
             for f in sorted(Path(run["path"]).glob("eval-start-*.json")):
-                near = _read(f)
+                near = read_record(f)
                 colour = f.stem.removeprefix("eval-start-").removesuffix("_cube")
                 if near is None or near.get("checkpoint") != home.get("checkpoint"):
                     continue
