@@ -29,6 +29,7 @@ PAPER_AGENT: dict[str, Any] = {
               "embed_units": 400, "embed_layers": 3, "kl_balance": 0.8, "kl_free": 1.0, "kl_scale": 1.0,
               "state_scale": 10.0, "object_scale": 10.0,  # object_scale: the cubes' positions (world_model.py)
               "orientation_scale": 10.0,  # the cubes' quaternions (world_model.py)
+              "prior_recon": 0.0,  # weight of the decoder's loss on the one-step prior (world_model.py)
               "lr": 3e-4, "eps": 1e-5, "clip": 100.0},
     # reward_scale: none (the weighted sum of the terms as they are) | std (each term divided by a running
     # estimate of its standard deviation, at least reward_scale_floor; see reward_scale.py)

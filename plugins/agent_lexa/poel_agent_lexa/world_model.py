@@ -21,6 +21,13 @@ few centimetres; ``orientation_scale`` sets their weight apart.
 The decoder reconstructs the encoder's input (Normal, unit std); the
 embed head predicts the encoder embedding from stop-gradient features, so
 the achiever can compare imagined states with goal embeddings.
+``prior_recon`` (default 0: LEXA's loss) adds the decoder's loss on the
+one-step prior, the state predicted from the past and the action before the
+observation is seen. Why: the prior learns the dynamics only through the KL
+towards a posterior that is itself imprecise, and imagination runs on the
+prior alone; measured, the prior placed the hand 4 steps ahead no better than
+a model that predicts no motion. Decoding the prior asks it for the next
+observation directly.
 """
 
 from __future__ import annotations
@@ -68,6 +75,10 @@ class WorldModel(nn.Module):
             self.decoder = mlp(feat, obs_dim, cfg["units"], cfg["layers"])
         self.embed_head = mlp(feat, embed, cfg["embed_units"], cfg["embed_layers"])
         self.kl_balance, self.kl_free, self.kl_scale = cfg["kl_balance"], cfg["kl_free"], cfg["kl_scale"]
+        self.prior_recon = float(cfg.get("prior_recon", 0.0))
+        if not self.prior_recon >= 0:
+            raise ConfigError(f"agent.model.prior_recon must be 0 or more, got {cfg.get('prior_recon')!r}",
+                              "set agent.model.prior_recon=0 for LEXA's loss, or a weight such as 1")
         self.state_scale = float(cfg["state_scale"])
         self.object_scale = float(cfg.get("object_scale", self.state_scale))
         self.orientation_scale = float(cfg.get("orientation_scale", self.state_scale))
@@ -111,5 +122,21 @@ class WorldModel(nn.Module):
         kl_loss, kl_value = self.rssm.kl(post, prior, self.kl_balance, self.kl_free)
         loss = rec_loss + self.kl_scale * kl_loss + emb_loss
         metrics = {"wm/recon": rec_loss.detach(), "wm/kl": kl_value.detach(), "wm/embed": emb_loss.detach(),
-                   "wm/loss": loss.detach(), "wm/prior_std": prior["std"].mean().detach()}
+                   "wm/prior_std": prior["std"].mean().detach()}
+        if self.prior_recon > 0:
+            prior_loss = self.prior_loss(prior, target, batch["is_first"])
+            loss = loss + self.prior_recon * prior_loss
+            metrics["wm/prior_recon"] = prior_loss.detach()
+        metrics["wm/loss"] = loss.detach()
         return loss, post, embed, metrics
+
+    def prior_loss(self, prior: State, target: torch.Tensor, is_first: torch.Tensor) -> torch.Tensor:
+        """The decoder's loss on the one-step prior's features, over the steps that have a past (B, T).
+
+        At an episode's first step the state and action are reset to zero, so
+        the prior there knows nothing of the episode: those steps are left out.
+        """
+        pred = self.decoder(self.rssm.feat(prior))  # (B, T, ...) like target
+        per_step = 0.5 * (pred - target).pow(2).sum(tuple(range(2, target.dim())))  # (B, T)
+        has_past = 1.0 - is_first.float()  # (B, T)
+        return (per_step * has_past).sum() / has_past.sum().clamp(min=1.0)

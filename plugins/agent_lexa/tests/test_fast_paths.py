@@ -109,21 +109,22 @@ def test_precision_auto_follows_the_hardware_and_bad_names_fail():
         resolve_precision("fp16", cpu)
 
 
-def _agent(fast: bool, preset: str = "cpu", seed: int = 0):
+def _agent(fast: bool, preset: str = "cpu", seed: int = 0, extra: tuple[str, ...] = ()):
     from poel_agent_lexa.agent import LexaAgent
     from poel_trainer.run.config import resolve_config
 
     from poel_core.agent import EnvSpec
 
     cfg = resolve_config("lexa", preset, ["replay.batch=4", "replay.length=10", f"agent.fast={str(fast).lower()}",
-                                          "agent.imag_starts=0"])
+                                          "agent.imag_starts=0", *extra])
     obs = {"proprio": ((8,), "float32"), "objects": ((3, 7), "float32")}
     spec = EnvSpec("state", obs, 5, 50, ("red_cube", "green_cube", "blue_cube"))
     return LexaAgent(spec, cfg, seed=seed), spec
 
 
-@pytest.mark.parametrize("preset", ["cpu", "smoke"])  # observation and temporal achiever rewards
-def test_fast_path_updates_like_the_reference_path(preset):
+@pytest.mark.parametrize(("preset", "extra"), [("cpu", ()), ("smoke", ()),  # observation and temporal rewards
+                                               ("cpu", ("agent.model.prior_recon=1",))])  # the prior decoded too
+def test_fast_path_updates_like_the_reference_path(preset, extra):
     """Three updates each: the joint rollout, fused optimizers and hoisted projections change no number."""
     from poel_agent_lexa import bench
 
@@ -132,7 +133,7 @@ def test_fast_path_updates_like_the_reference_path(preset):
     ctx = RewardContext(object_names=("red_cube", "green_cube", "blue_cube"))
     losses, params = {}, {}
     for fast in (False, True):
-        agent, spec = _agent(fast, preset)
+        agent, spec = _agent(fast, preset, extra=extra)
         batch = bench._batch(spec, 4, 10, "cpu")
         batch["is_first"][2, 6] = True  # an episode start inside a window: the masks must still apply
         losses[fast] = [agent.update_on(batch, ctx) for _ in range(3)]
