@@ -26,7 +26,7 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
-from .results import final_success, write_md_json
+from .results import final_success, markdown_table, write_md_json
 
 #: The goal categories that belong to one cube (posture belongs to none).
 PURPOSE_CATEGORIES = ("reaching", "pushing", "pick_place")
@@ -124,19 +124,15 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
     base = rows[0]["baseline"]
     head = ["method", "group", "seeds", "success", f"{base} seeds", f"{base} success", f"difference - {base}",
             "95% CI", "CI excludes 0"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        excl = "n < 2" if r["excludes_zero"] is None else ("yes" if r["excludes_zero"] else "no")
-        lines.append("| " + " | ".join([
-            r["method"], r["group"], str(r["seeds"]), f"{r['mean']:.2f}", str(r["baseline_seeds"]),
-            f"{r['baseline_mean']:.2f}", f"{r['difference']:+.2f}", f"[{r['ci_low']:+.2f}, {r['ci_high']:+.2f}]",
-            excl]) + " |")
+    cells = [[r["method"], r["group"], str(r["seeds"]), f"{r['mean']:.2f}", str(r["baseline_seeds"]),
+              f"{r['baseline_mean']:.2f}", f"{r['difference']:+.2f}", f"[{r['ci_low']:+.2f}, {r['ci_high']:+.2f}]",
+              "n < 2" if r["excludes_zero"] is None else ("yes" if r["excludes_zero"] else "no")] for r in rows]
     last = rows[0].get("last", 1)
     which = "final evaluation" if last == 1 else f"mean of the last {last} evaluations"
     note = (f"Final success ({which}; mean over goals of each goal's mean over its evaluation episodes); "
             f"95% percentile bootstrap over seeds, each method's seeds resampled independently, {rows[0]['resamples']} "
             f"resamples, RNG seed {rows[0]['rng_seed']}. 'n < 2': a side with one seed has no spread to resample.")
-    return "\n".join(lines) + "\n\n" + note
+    return markdown_table(head, cells) + "\n\n" + note
 
 
 def write_compare(rows: Sequence[dict[str, Any]], out_stem: str | Path) -> list[Path]:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .results import read_record
+from .results import markdown_table, read_record
 
 #: The goal category compared (reaching is learnt by every method, pick-and-place by none).
 CATEGORY = "pushing"
@@ -54,11 +54,9 @@ def imagination_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[
 
 def imagination_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     head = ["method", "group", "runs", "start", *COLUMNS.values()]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        cells = [f"{r['real_start_m']:.3f}", *(f"{r[c]:.3f}" for c in COLUMNS)]
-        lines.append("| " + " | ".join([r["method"], r["group"], str(r["runs"]), *cells]) + " |")
-    lines.append("")
+    cells = ([r["method"], r["group"], str(r["runs"]), f"{r['real_start_m']:.3f}", *(f"{r[c]:.3f}" for c in COLUMNS)]
+             for r in rows)
+    lines = [markdown_table(head, cells), ""]
     lines.append("The achiever's pushing episodes from home at each run's last checkpoint (probe.json's "
                  "goal_imagination), in metres, mean over the group's goals and then over runs: the cube's "
                  "distance to its target at the start and at the end, really and in the world model's open-loop "

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .diagnose import MOVED
+from .results import markdown_table
 
 #: A cube that moved more than this (m, mean over a goal's episodes) was knocked, not left where it was:
 #: the threshold ``poel diagnose`` counts a moved cube by.
@@ -59,14 +60,15 @@ def outcome_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict
 
 def outcomes_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """The table, with a note on what each column counts."""
-    lines = ["| method | runs | reaching goals | all episodes reached | cube knocked away | short, cube still "
-             "(mean final distance, m) |", "|---|---|---|---|---|---|"]
-    for r in rows:
+    def cells(r: Mapping[str, Any]) -> list[str]:
         d = r["short_distances"]
         span = f" ({d[0]:.3f})" if len(d) == 1 else (f" ({d[0]:.3f}-{d[-1]:.3f})" if d else "")
-        lines.append(f"| {r['method']} | {r['runs']} | {r['goals']} | {r['reached']} | {r['knocked']} | "
-                     f"{r['short']}{span} |")
-    lines.append("")
+        return [r["method"], str(r["runs"]), str(r["goals"]), str(r["reached"]), str(r["knocked"]),
+                f"{r['short']}{span}"]
+
+    head = ["method", "runs", "reaching goals", "all episodes reached", "cube knocked away",
+            "short, cube still (mean final distance, m)"]
+    lines = [markdown_table(head, map(cells, rows)), ""]
     lines.append(f"Reaching goals at each run's last checkpoint ({FINAL_EVAL}), per run and goal: every episode "
                  f"reached; not every one, and the goal's cube moved more than {KNOCKED_M * 100:.0f} cm on average "
                  "(knocked away); not every one, the cube still (short).")

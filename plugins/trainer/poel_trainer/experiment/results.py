@@ -401,24 +401,25 @@ def _cell(value: tuple[float, float], digits: int) -> str:
     return f"{value[0]:.{digits}f} ± {value[1]:.{digits}f}" if np.isfinite(value[0]) else "-"
 
 
+def markdown_table(head: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    """A markdown table: the header, its rule, one line per row of cells (already formatted)."""
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return "\n".join(lines + ["| " + " | ".join(cells) + " |" for cells in rows])
+
+
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Success per goal group (with evaluation episodes per goal), then exploration focus."""
     out = []
     for cols, digits, success in ((list(TABLE_GROUPS), 2, True), ([f"near {c}" for c in FOCUS_OBJECTS], 3, False)):
         head = ["method", "seeds", "steps", *(["episodes/goal"] if success else []), *cols]
-        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        for r in rows:
-            cells = [r["method"], str(r["seeds"]), str(r["steps"]), *([str(r["episodes"])] if success else [])]
-            cells += [_cell(r[c], digits) for c in cols]
-            lines.append("| " + " | ".join(cells) + " |")
-        out.append("\n".join(lines))
+        out.append(markdown_table(head, ([r["method"], str(r["seeds"]), str(r["steps"]),
+                                          *([str(r["episodes"])] if success else []),
+                                          *(_cell(r[c], digits) for c in cols)] for r in rows)))
     if any(np.isfinite(r.get(f"distance {g}", (np.nan,))[0]) for r in rows for g in DISTANCE_GROUPS):
-        head = ["method", "seeds", *DISTANCE_GROUPS]
-        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        for r in rows:
-            lines.append("| " + " | ".join([r["method"], str(r["distance seeds"]),
-                                            *(_cell(r[f"distance {g}"], 3) for g in DISTANCE_GROUPS)]) + " |")
-        out += ["\n".join(lines), DISTANCE_NOTE]
+        table = markdown_table(["method", "seeds", *DISTANCE_GROUPS],
+                               ([r["method"], str(r["distance seeds"]),
+                                 *(_cell(r[f"distance {g}"], 3) for g in DISTANCE_GROUPS)] for r in rows))
+        out += [table, DISTANCE_NOTE]
     last = max((r.get("last", 1) for r in rows), default=1)
     if last > 1:  # say what "final" means when it is not the final evaluation alone
         out.insert(1, f"Success: each run's mean over its last {last} evaluations, then mean ± standard error "

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .outcomes import FINAL_EVAL
-from .results import read_record
+from .results import markdown_table, read_record
 
 #: The goal groups compared, each read for the cube the episodes started near.
 GROUPS = ("reaching", "pushing", "pick_place")
@@ -53,13 +53,12 @@ def start_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[s
 
 def starts_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """The table: for each group, success from home then from near the cube."""
-    head = ["method", "cube", "runs"] + [f"{g} from home / near" for g in GROUPS]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
+    def cells(r: Mapping[str, Any]) -> list[str]:
         pairs = [r[f"{g}/{r['cube']}"] for g in GROUPS]
-        cells = [f"{p['home']:.2f} / {p['near']:.2f}" for p in pairs]
-        lines.append("| " + " | ".join([r["method"], r["cube"], str(r["runs"]), *cells]) + " |")
-    lines.append("")
+        return [r["method"], r["cube"], str(r["runs"]), *(f"{p['home']:.2f} / {p['near']:.2f}" for p in pairs)]
+
+    head = ["method", "cube", "runs"] + [f"{g} from home / near" for g in GROUPS]
+    lines = [markdown_table(head, map(cells, rows)), ""]
     lines.append(f"Success at each run's last checkpoint on the goals of one cube, mean over runs: from home "
                  f"({FINAL_EVAL}) and from episodes started near that cube (eval-start-<cube>.json), the same "
                  "checkpoint and episodes per goal. The goal images assume the home start.")
