@@ -12,13 +12,12 @@ run's ``eval-final.json`` (``poel eval RUN --episodes 3 --json``, written by
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .diagnose import MOVED
-from .results import markdown_table
+from .results import markdown_table, read_record
 
 #: A cube that moved more than this (m, mean over a goal's episodes) was knocked, not left where it was:
 #: the threshold ``poel diagnose`` counts a moved cube by.
@@ -46,7 +45,7 @@ def outcome_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict
     """Per method (group of runs): runs with an ``eval-final.json``, reaching goals and their outcomes."""
     rows = []
     for label, runs in groups.items():
-        found = [json.loads(p.read_text()) for r in runs if (p := Path(r["path"]) / FINAL_EVAL).exists()]
+        found = [e for r in runs if (e := read_record(Path(r["path"]) / FINAL_EVAL)) is not None]
         if not found:
             continue
         merged: dict[str, list[float]] = {"reached": [], "knocked": [], "short": []}
