@@ -40,6 +40,27 @@ def test_bench_sim_json(capsys):
     assert out["substeps_per_step"] == 24 and out["image"] == [64, 64]
 
 
+def test_bench_sim_scripted_times_contact_and_counts_plans(capsys):
+    argv = ["bench", "sim", "--sim", "pybullet", "--policy", "scripted", "--set", "sim.solver_iterations=30", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["policy"] == "scripted" and out["sim_options"] == {"solver_iterations": 30}
+    assert out["scripted_goals"] == 24 and out["steps"] == 24 * out["episode_length"]
+    # physics and render are parts of the env step, timed inside it
+    assert 0 < out["physics_step_ms"] and 0 < out["render_ms"]
+    assert out["physics_step_ms"] + out["render_ms"] < out["env_step_ms"]
+    assert out["scripted_successes"] == 24 - len(out["scripted_failed"])
+    assert sum(int(v.split("/")[1]) for v in out["scripted_by_category"].values()) == 24
+
+
+def test_bench_sim_refuses_a_bad_option(capsys):
+    assert main(["bench", "sim", "--policy", "scripted", "--set", "sim.solver_iteration=5"]) == 2
+    err = capsys.readouterr().err
+    assert "no option 'solver_iteration'" in err and "solver_iterations" in err
+    assert main(["bench", "sim", "--set", "agent.units=5"]) == 2
+    assert "not a simulator option" in capsys.readouterr().err
+
+
 def test_unknown_simulator_is_one_line(tmp_path, capsys):
     assert main(["goals", "render", "--sim", "nosuchsim", "-o", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()

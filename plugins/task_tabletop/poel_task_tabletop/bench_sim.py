@@ -8,6 +8,13 @@ shows the environment's own overhead: a full step should cost at most
 process's CPU time: on a shared machine the CPU figures (``*_cpu_ms``,
 ``env_steps_per_cpu_s``: steps per second of one busy core) are the ones
 that stay comparable.
+
+``--policy scripted`` times the 24 goals' scripted plans instead of random
+actions: they push, lift and place the cubes, so the physics runs in the
+contact a long training run reaches (random actions from home barely touch
+anything, and a contact-heavy PyBullet step costs more). It also counts the
+plans that succeed, so a cheaper solver setting (``--set
+sim.solver_iterations=N``) shows its cost in fidelity beside its speed.
 """
 
 from __future__ import annotations
@@ -20,8 +27,11 @@ import time
 
 import numpy as np
 
+from poel_core import options
 from poel_core.cli import output
 from poel_core.registry import Command
+
+POLICIES = ("random", "scripted")
 
 
 def commands() -> list[Command]:
@@ -32,6 +42,10 @@ def _args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
     p.add_argument("--steps", type=int, default=600, help="environment steps to time (default: 600)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random actions (default: 0)")
+    p.add_argument("--policy", choices=POLICIES, default="random",
+                   help="random actions, or the 24 goals' scripted plans (contact with the cubes; ignores --steps)")
+    p.add_argument("--set", action="append", default=[], metavar="sim.KEY=VALUE",
+                   help="a simulator option, as on 'poel run' (repeatable; 'poel plugins' lists them)")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -46,11 +60,14 @@ def machine() -> dict[str, object]:
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
 
 
-def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
-    """Time ``steps`` env steps with random actions, the same count of physics-only steps, and renders."""
+def bench(sim_name: str, steps: int = 600, seed: int = 0, policy: str = "random",
+          sim_options: dict[str, object] | None = None) -> dict[str, object]:
+    """Time env steps, physics and renders of ``sim_name`` under ``policy`` (see the module docstring)."""
     from poel_task_tabletop.env import TabletopEnv
 
-    env = TabletopEnv(sim_name, obs_mode="pixels")
+    env = TabletopEnv(sim_name, obs_mode="pixels", sim_options=sim_options)
+    if policy == "scripted":
+        return _bench_scripted(env, seed, sim_options or {})
     try:
         rng = np.random.default_rng(seed)
         actions = rng.uniform(-1.0, 1.0, size=(steps, env.action_space.shape[0])).astype(np.float32)
@@ -87,6 +104,8 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
         env.close()
     return {
         "sim": sim_name,
+        "policy": "random",
+        "sim_options": dict(sim_options or {}),
         "steps": steps,
         "substeps_per_step": env.scene.substeps,
         "image": [env.scene.camera.height, env.scene.camera.width],
@@ -107,6 +126,82 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0) -> dict[str, object]:
     }
 
 
+def _bench_scripted(env, seed: int, sim_options: dict[str, object]) -> dict[str, object]:
+    """Every goal's scripted attempt from the standard start; physics and renders timed inside the env's steps."""
+    from poel_task_tabletop.goals import goal_suite
+    from poel_task_tabletop.scripted import attempt
+
+    timed = _TimedSim(env.sim)
+    env.sim = timed
+    outcomes: dict[str, bool] = {}
+    categories: dict[str, list[bool]] = {}
+    try:
+        attempt(env, goal_suite(env.scene)[0], seed=seed)  # warm-up: caches, first render
+        timed.reset_clocks()
+        clock = _Clock()
+        for goal in goal_suite(env.scene):
+            result = attempt(env, goal, seed=seed)
+            outcomes[goal.name] = bool(result.success)
+            categories.setdefault(goal.category, []).append(bool(result.success))
+        steps = len(outcomes) * env.episode_length
+        env_s, env_cpu = clock.per(steps)
+    finally:
+        env.close()
+    physics_s, physics_cpu = timed.physics[0] / steps, timed.physics[1] / steps
+    render_s, render_cpu = timed.render_time[0] / steps, timed.render_time[1] / steps
+    return {
+        "sim": env.sim_name,
+        "policy": "scripted",
+        "sim_options": dict(sim_options),
+        "steps": steps,
+        "episode_length": env.episode_length,
+        "substeps_per_step": env.scene.substeps,
+        "image": [env.scene.camera.height, env.scene.camera.width],
+        "env_steps_per_s": round(1.0 / env_s, 1),
+        "env_step_ms": round(env_s * 1e3, 3),
+        "physics_step_ms": round(physics_s * 1e3, 3),
+        "render_ms": round(render_s * 1e3, 3),
+        "env_steps_per_cpu_s": round(1.0 / env_cpu, 1),
+        "env_step_cpu_ms": round(env_cpu * 1e3, 3),
+        "physics_step_cpu_ms": round(physics_cpu * 1e3, 3),
+        "render_cpu_ms": round(render_cpu * 1e3, 3),
+        "scripted_successes": sum(outcomes.values()),
+        "scripted_goals": len(outcomes),
+        "scripted_by_category": {c: f"{sum(v)}/{len(v)}" for c, v in categories.items()},
+        "scripted_failed": sorted(k for k, v in outcomes.items() if not v),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "machine": machine(),
+    }
+
+
+class _TimedSim:
+    """A simulator whose ``step`` and ``render`` add their (wall, CPU) seconds up; the rest passes through."""
+
+    def __init__(self, sim) -> None:
+        self._sim = sim
+        self.reset_clocks()
+
+    def reset_clocks(self) -> None:
+        self.physics = [0.0, 0.0]
+        self.render_time = [0.0, 0.0]
+
+    def step(self, n: int = 1) -> None:
+        w, c = time.perf_counter(), time.process_time()
+        self._sim.step(n)
+        self.physics[0] += time.perf_counter() - w
+        self.physics[1] += time.process_time() - c
+
+    def render(self, *args, **kwargs):
+        w, c = time.perf_counter(), time.process_time()
+        frame = self._sim.render(*args, **kwargs)
+        self.render_time[0] += time.perf_counter() - w
+        self.render_time[1] += time.process_time() - c
+        return frame
+
+    def __getattr__(self, name: str):
+        return getattr(self._sim, name)
+
+
 class _Clock:
     """Wall clock and process CPU time since construction."""
 
@@ -123,10 +218,17 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.steps < 1:
         raise ConfigError("--steps must be at least 1", "e.g. --steps 600")
-    result = bench(args.sim, args.steps, args.seed)
+    sets, rest = options.split(args.set)
+    if rest:
+        raise ConfigError(f"--set {rest[0]!r} is not a simulator option",
+                          "bench sim takes only sim.KEY=VALUE ('poel plugins' lists them)")
+    sim_options = options.resolve_all(sets, {"sim": args.sim})["sim"]
+    result = bench(args.sim, args.steps, args.seed, args.policy, sim_options)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
+    if args.policy == "scripted":
+        return _print_scripted(result)
     rows = [
         ["env step (physics + 1 render)", f"{result['env_step_ms']:.2f} ms",
          f"{result['env_steps_per_s']:.0f} steps/s"],
@@ -140,6 +242,23 @@ def _run(args: argparse.Namespace) -> int:
     rows = [[*r[:2], c, r[2]] for r, c in zip(rows, cpu, strict=True)]
     print(output.table(["measure", "wall", "cpu", "rate"], rows))
     print(f"{result['env_steps_per_cpu_s']:.0f} env steps per CPU second (one core)")
+    m = result["machine"]
+    print(f"on {m['cpu']} ({m['cores']} cores), python {m['python']}")
+    return 0
+
+
+def _print_scripted(result: dict[str, object]) -> int:
+    rows = [
+        ["env step (physics + 1 render + plan)", f"{result['env_step_ms']:.2f} ms",
+         f"{result['env_step_cpu_ms']:.2f} ms"],
+        [f"physics ({result['substeps_per_step']} substeps)", f"{result['physics_step_ms']:.2f} ms",
+         f"{result['physics_step_cpu_ms']:.2f} ms"],
+        [f"render {result['image'][1]}x{result['image'][0]}", f"{result['render_ms']:.2f} ms",
+         f"{result['render_cpu_ms']:.2f} ms"],
+    ]
+    print(output.table(["measure (scripted plans, per env step)", "wall", "cpu"], rows))
+    print(f"scripted plans that succeed: {result['scripted_successes']}/{result['scripted_goals']} "
+          f"({', '.join(f'{k} {v}' for k, v in result['scripted_by_category'].items())})")
     m = result["machine"]
     print(f"on {m['cpu']} ({m['cores']} cores), python {m['python']}")
     return 0
