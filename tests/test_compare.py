@@ -113,6 +113,22 @@ def test_plot_compare_writes_markdown_and_json(grid, tmp_path, capsys):
     assert main(["plot", str(grid[0]), "-o", str(tmp_path / "f.png"), "--compare", "lexa"]) == 2
 
 
+def test_plot_compares_against_each_baseline_given(grid, tmp_path, capsys):
+    stem = tmp_path / "results"
+    assert main(["plot", *map(str, grid), "-o", str(tmp_path / "fig.png"), "--table", str(stem),
+                 "--compare", "lexa", "--compare", "alan"]) == 0
+    printed = capsys.readouterr().out
+    assert "difference - lexa" in printed and "difference - alan" in printed
+    vs_alan = json.loads((tmp_path / "results_vs_alan.json").read_text())
+    assert vs_alan == compare(collect(grid), "alan")
+    assert {r["baseline"] for r in vs_alan} == {"alan"} and "lexa" in {r["method"] for r in vs_alan}
+    assert json.loads((tmp_path / "results_vs_lexa.json").read_text()) == compare(collect(grid), "lexa")
+    # a bad second baseline fails before any figure is written
+    assert main(["plot", *map(str, grid), "-o", str(tmp_path / "g.png"), "--compare", "lexa",
+                 "--compare", "nosuch"]) == 2
+    assert not (tmp_path / "g.png").exists()
+
+
 def test_figure2_panels_purpose_cube_against_the_other(grid, tmp_path):
     groups = collect(grid)
     purposes, lines = panels(groups)

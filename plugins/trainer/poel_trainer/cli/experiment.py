@@ -170,9 +170,10 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "have an eval-final.json, <TABLE>_reach_outcomes.md/.json and, with eval-start-<cube>.json, "
                    "<TABLE>_starts.md/.json: success from home against from near the cube; where probe.json has "
                    "goal_imagination, <TABLE>_imagination.md/.json: the achiever's pushes real and imagined)")
-    p.add_argument("--compare", default=None, metavar="BASELINE",
+    p.add_argument("--compare", action="append", default=[], metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
-                   "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table)")
+                   "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table); "
+                   "repeatable, one table per baseline (the paper holds POEL against LEXA and ALAN*)")
     p.add_argument("--last", type=int, default=1, metavar="K",
                    help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
     p.add_argument("--name", action="append", default=[], metavar="NAME=GLOB",
@@ -191,7 +192,8 @@ def _plot(args: argparse.Namespace) -> int:
 
     names = parse_names(args.name)  # a malformed --name fails before any run is read
     groups = apply_names(collect(args.runs), names)
-    diffs = compare(groups, args.compare, last=args.last) if args.compare else None  # a bad baseline fails first
+    # every baseline checked before any figure is drawn: a bad one fails first
+    diffs = [(baseline, compare(groups, baseline, last=args.last)) for baseline in args.compare]
     out = [figure2(groups, args.output)]
     if args.focus:
         out.append(focus_plot(groups, args.focus))
@@ -199,10 +201,10 @@ def _plot(args: argparse.Namespace) -> int:
     if args.table:
         out += write_tables(rows, args.table)
     print(table_markdown(rows))
-    if diffs is not None:
+    for baseline, rows_vs in diffs:
         if args.table:
-            out += write_compare(diffs, f"{args.table}_vs_{_slug(args.compare)}")
-        print("\n" + compare_markdown(diffs))
+            out += write_compare(rows_vs, f"{args.table}_vs_{_slug(baseline)}")
+        print("\n" + compare_markdown(rows_vs))
     if outcomes := outcome_rows(groups):  # runs measured by --diagnostics' eval-final.json
         if args.table:
             out += write_outcomes(outcomes, f"{args.table}_reach_outcomes")
