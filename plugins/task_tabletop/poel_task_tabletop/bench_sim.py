@@ -24,6 +24,7 @@ import json
 import os
 import platform
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from poel_core.cli import output
 from poel_core.registry import Command
 
 POLICIES = ("random", "scripted")
+
+if TYPE_CHECKING:
+    from poel_task_tabletop.env import TabletopEnv
 
 
 def commands() -> list[Command]:
@@ -126,7 +130,7 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0, policy: str = "random"
     }
 
 
-def _bench_scripted(env, seed: int, sim_options: dict[str, object]) -> dict[str, object]:
+def _bench_scripted(env: TabletopEnv, seed: int, sim_options: dict[str, object]) -> dict[str, object]:
     """Every goal's scripted attempt from the standard start; physics and renders timed inside the env's steps."""
     from poel_task_tabletop.goals import goal_suite
     from poel_task_tabletop.scripted import attempt
@@ -177,7 +181,7 @@ def _bench_scripted(env, seed: int, sim_options: dict[str, object]) -> dict[str,
 class _TimedSim:
     """A simulator whose ``step`` and ``render`` add their (wall, CPU) seconds up; the rest passes through."""
 
-    def __init__(self, sim) -> None:
+    def __init__(self, sim: Any) -> None:
         self._sim = sim
         self.reset_clocks()
 
@@ -191,14 +195,14 @@ class _TimedSim:
         self.physics[0] += time.perf_counter() - w
         self.physics[1] += time.process_time() - c
 
-    def render(self, *args, **kwargs):
+    def render(self, *args: Any, **kwargs: Any) -> Any:
         w, c = time.perf_counter(), time.process_time()
         frame = self._sim.render(*args, **kwargs)
         self.render_time[0] += time.perf_counter() - w
         self.render_time[1] += time.process_time() - c
         return frame
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self._sim, name)
 
 
