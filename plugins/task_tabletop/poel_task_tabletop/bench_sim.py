@@ -10,11 +10,11 @@ process's CPU time: on a shared machine the CPU figures (``*_cpu_ms``,
 that stay comparable.
 
 ``--policy scripted`` times the 24 goals' scripted plans instead of random
-actions: they push, lift and place the cubes, so the physics runs in the
-contact a long training run reaches (random actions from home barely touch
-anything, and a contact-heavy PyBullet step costs more). It also counts the
-plans that succeed, so a cheaper solver setting (``--set
-sim.solver_iterations=N``) shows its cost in fidelity beside its speed.
+actions: they push, grasp, lift and place the cubes, so the physics is
+timed in contact with them (random actions from home seldom touch a cube),
+inside the env's own steps. It also counts the plans that succeed, so a
+cheaper solver setting (``--set sim.solver_iterations=N``) shows its cost
+in fidelity beside its speed.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def _args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=600, help="environment steps to time (default: 600)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random actions (default: 0)")
     p.add_argument("--policy", choices=POLICIES, default="random",
-                   help="random actions, or the 24 goals' scripted plans (contact with the cubes; ignores --steps)")
+                   help="random actions, or the 24 goals' scripted plans (in contact with the cubes; ignores --steps)")
     p.add_argument("--set", action="append", default=[], metavar="sim.KEY=VALUE",
                    help="a simulator option, as on 'poel run' (repeatable; 'poel plugins' lists them)")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -106,25 +106,35 @@ def bench(sim_name: str, steps: int = 600, seed: int = 0, policy: str = "random"
         render_s, render_cpu = clock.per(steps)
     finally:
         env.close()
+    return _report(env, "random", sim_options, steps, (env_s, env_cpu), (physics_s, physics_cpu),
+                   (render_s, render_cpu)) | {
+        "physics_steps_per_s": round(1.0 / physics_s, 1),
+        "physics_substeps_per_s": round(env.scene.substeps / physics_s, 1),
+        "overhead_ratio": round(env_s / (physics_s + render_s), 3),
+        "overhead_ratio_cpu": round(env_cpu / (physics_cpu + render_cpu), 3),
+    }
+
+
+def _report(env: TabletopEnv, policy: str, sim_options: dict[str, object] | None, steps: int,
+            env_t: tuple[float, float], physics_t: tuple[float, float],
+            render_t: tuple[float, float]) -> dict[str, object]:
+    """The keys both policies report; each ``*_t`` is (wall, CPU) seconds per env step."""
     return {
-        "sim": sim_name,
-        "policy": "random",
+        "sim": env.sim_name,
+        "policy": policy,
         "sim_options": dict(sim_options or {}),
         "steps": steps,
+        "episode_length": env.episode_length,
         "substeps_per_step": env.scene.substeps,
         "image": [env.scene.camera.height, env.scene.camera.width],
-        "env_steps_per_s": round(1.0 / env_s, 1),
-        "env_step_ms": round(env_s * 1e3, 3),
-        "physics_steps_per_s": round(1.0 / physics_s, 1),
-        "physics_step_ms": round(physics_s * 1e3, 3),
-        "physics_substeps_per_s": round(env.scene.substeps / physics_s, 1),
-        "render_ms": round(render_s * 1e3, 3),
-        "overhead_ratio": round(env_s / (physics_s + render_s), 3),
-        "env_steps_per_cpu_s": round(1.0 / env_cpu, 1),
-        "env_step_cpu_ms": round(env_cpu * 1e3, 3),
-        "physics_step_cpu_ms": round(physics_cpu * 1e3, 3),
-        "render_cpu_ms": round(render_cpu * 1e3, 3),
-        "overhead_ratio_cpu": round(env_cpu / (physics_cpu + render_cpu), 3),
+        "env_steps_per_s": round(1.0 / env_t[0], 1),
+        "env_step_ms": round(env_t[0] * 1e3, 3),
+        "physics_step_ms": round(physics_t[0] * 1e3, 3),
+        "render_ms": round(render_t[0] * 1e3, 3),
+        "env_steps_per_cpu_s": round(1.0 / env_t[1], 1),
+        "env_step_cpu_ms": round(env_t[1] * 1e3, 3),
+        "physics_step_cpu_ms": round(physics_t[1] * 1e3, 3),
+        "render_cpu_ms": round(render_t[1] * 1e3, 3),
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "machine": machine(),
     }
@@ -151,30 +161,13 @@ def _bench_scripted(env: TabletopEnv, seed: int, sim_options: dict[str, object])
         env_s, env_cpu = clock.per(steps)
     finally:
         env.close()
-    physics_s, physics_cpu = timed.physics[0] / steps, timed.physics[1] / steps
-    render_s, render_cpu = timed.render_time[0] / steps, timed.render_time[1] / steps
-    return {
-        "sim": env.sim_name,
-        "policy": "scripted",
-        "sim_options": dict(sim_options),
-        "steps": steps,
-        "episode_length": env.episode_length,
-        "substeps_per_step": env.scene.substeps,
-        "image": [env.scene.camera.height, env.scene.camera.width],
-        "env_steps_per_s": round(1.0 / env_s, 1),
-        "env_step_ms": round(env_s * 1e3, 3),
-        "physics_step_ms": round(physics_s * 1e3, 3),
-        "render_ms": round(render_s * 1e3, 3),
-        "env_steps_per_cpu_s": round(1.0 / env_cpu, 1),
-        "env_step_cpu_ms": round(env_cpu * 1e3, 3),
-        "physics_step_cpu_ms": round(physics_cpu * 1e3, 3),
-        "render_cpu_ms": round(render_cpu * 1e3, 3),
+    physics = (timed.physics[0] / steps, timed.physics[1] / steps)
+    render = (timed.render_time[0] / steps, timed.render_time[1] / steps)
+    return _report(env, "scripted", sim_options, steps, (env_s, env_cpu), physics, render) | {
         "scripted_successes": sum(outcomes.values()),
         "scripted_goals": len(outcomes),
         "scripted_by_category": {c: f"{sum(v)}/{len(v)}" for c, v in categories.items()},
         "scripted_failed": sorted(k for k, v in outcomes.items() if not v),
-        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
-        "machine": machine(),
     }
 
 
@@ -246,9 +239,13 @@ def _run(args: argparse.Namespace) -> int:
     rows = [[*r[:2], c, r[2]] for r, c in zip(rows, cpu, strict=True)]
     print(output.table(["measure", "wall", "cpu", "rate"], rows))
     print(f"{result['env_steps_per_cpu_s']:.0f} env steps per CPU second (one core)")
+    _print_machine(result)
+    return 0
+
+
+def _print_machine(result: dict[str, object]) -> None:
     m = result["machine"]
     print(f"on {m['cpu']} ({m['cores']} cores), python {m['python']}")
-    return 0
 
 
 def _print_scripted(result: dict[str, object]) -> int:
@@ -263,6 +260,5 @@ def _print_scripted(result: dict[str, object]) -> int:
     print(output.table(["measure (scripted plans, per env step)", "wall", "cpu"], rows))
     print(f"scripted plans that succeed: {result['scripted_successes']}/{result['scripted_goals']} "
           f"({', '.join(f'{k} {v}' for k, v in result['scripted_by_category'].items())})")
-    m = result["machine"]
-    print(f"on {m['cpu']} ({m['cores']} cores), python {m['python']}")
+    _print_machine(result)
     return 0
