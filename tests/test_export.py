@@ -153,6 +153,39 @@ def test_grid_skips_a_run_complete_in_its_export_without_ray(live, tmp_path, cap
     assert not (exp / "results_vs_lexa.json").exists()  # no LEXA runs in this grid: nothing to compare with
 
 
+def test_grid_tables_cover_the_runs_of_earlier_calls(live, tmp_path, capsys, monkeypatch):
+    """A grid finished in batches: each call's tables hold every complete run its ledger records."""
+    exp, root = tmp_path / "docs" / "grid", tmp_path / "runs"
+    for name in ("poel-blue-s0", "poel-blue-starts-only-s0"):  # committed by earlier sessions
+        export_run(live, exp / name)
+    monkeypatch.setitem(__import__("sys").modules, "ray", None)  # every run is complete: nothing to run
+    base = ["experiment", "--grid", "paper", "--seeds", "1", "--config", "smoke", "--steps", "160",
+            "--root", str(root), "--export", str(exp), "--json"]
+    for opt in OVERRIDES:
+        base += ["--set", opt]
+
+    def seeds() -> int:
+        return sum(row["seeds"] for row in json.loads((exp / "results.json").read_text()))
+
+    assert main([*base, "--only", "poel-blue"]) == 0
+    capsys.readouterr()
+    assert seeds() == 1
+    assert main([*base, "--only", "poel-blue-starts-only"]) == 0  # a later batch of the same grid
+    capsys.readouterr()
+    assert seeds() == 2  # the first batch's run is still in the tables
+    ledger = json.loads((exp / "grid.json").read_text())
+    assert [Path(r["spec"]["logdir"]).name for r in ledger] == ["poel-blue-s0", "poel-blue-starts-only-s0"]
+    assert main([*base, "--only", "poel-blue"]) == 0  # launched again: listed once, tables unchanged
+    capsys.readouterr()
+    assert len(json.loads((exp / "grid.json").read_text())) == 2 and seeds() == 2
+
+    (exp / "grid.json").write_text("[{")  # a damaged ledger stops the call and is left as it was
+    assert main([*base, "--only", "poel-blue"]) == 2
+    err = capsys.readouterr().err
+    assert "grid.json is not a grid ledger" in err and "restore it from git" in err
+    assert (exp / "grid.json").read_text() == "[{"
+
+
 def test_grid_resumes_a_run_from_its_live_checkpoint(tmp_path, capsys):
     root = tmp_path / "runs"
     (short,) = _grid(root, 40)

@@ -7,7 +7,9 @@ A grid finished across several sessions: give the same ``--export DIR``
 whose export holds an evaluation at its final step is skipped; a run whose
 live directory (under ``--root``) holds a checkpoint is resumed; each run
 that finishes is exported to ``DIR/<run name>`` at once, and the tables and
-figures are written to ``DIR`` from the exported results. Commit ``DIR``.
+figures are written to ``DIR`` from the exported results of the whole grid:
+every complete run that ``DIR/grid.json``, the grid's ledger, records from
+this call and the earlier ones (see :mod:`..experiment.ledger`). Commit ``DIR``.
 A run cut short without a live checkpoint (a fresh clone) starts again.
 """
 
@@ -84,6 +86,7 @@ def _experiment(args: argparse.Namespace) -> int:
     from ..experiment.diagnostics import measure
     from ..experiment.export import export_run
     from ..experiment.grid import export_dir
+    from ..experiment.ledger import grid_results, record
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.ray_runner import run_grid
     from ..experiment.results import collect, results_table, table_markdown, write_tables
@@ -110,7 +113,7 @@ def _experiment(args: argparse.Namespace) -> int:
                            [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))
         return 0
     Path(root).mkdir(parents=True, exist_ok=True)
-    (Path(root) / "grid.json").write_text(json.dumps([r.to_dict() for r in runs], indent=2))
+    ledger = record(args.export or root, runs)  # this call's runs join those of the grid's earlier calls
 
     def export(run: GridRun, row: dict[str, Any]) -> None:
         """Export a run the moment it finishes, so a session cut short keeps every finished run."""
@@ -122,8 +125,10 @@ def _experiment(args: argparse.Namespace) -> int:
 
     status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
                       progress=not args.json, export=args.export, on_done=export)
-    results = [str(export_dir(run, args.export)) if args.export is not None else run.spec.logdir
-               for run, row in zip(runs, status, strict=True) if row["status"] != "failed"]
+    current = {run.spec.logdir: None if row["status"] == "failed" else
+               str(export_dir(run, args.export)) if args.export is not None else run.spec.logdir
+               for run, row in zip(runs, status, strict=True)}
+    results = grid_results(ledger, current, args.export)  # the tables cover the whole grid, not this batch
     out_dir = Path(args.export) if args.export is not None else Path(root)
     groups = collect(results)
     rows = results_table(groups, args.last)
