@@ -178,6 +178,9 @@ def test_grid_tables_cover_the_runs_of_earlier_calls(live, tmp_path, capsys, mon
     assert main([*base, "--only", "poel-blue"]) == 0  # launched again: listed once, tables unchanged
     capsys.readouterr()
     assert len(json.loads((exp / "grid.json").read_text())) == 2 and seeds() == 2
+    assert main([*base, "--only", "poel-blue", "--dry-run"]) == 0  # the rest of the grid is listed too
+    out = capsys.readouterr().out.split("other runs of this grid")
+    assert len(out) == 2 and "poel-blue-starts-only-s0" in out[1] and "complete in" in out[1]
 
     (exp / "grid.json").write_text("[{")  # a damaged ledger stops the call and is left as it was
     assert main([*base, "--only", "poel-blue"]) == 2

@@ -87,6 +87,7 @@ def _experiment(args: argparse.Namespace) -> int:
     from ..experiment.export import export_run
     from ..experiment.grid import export_dir
     from ..experiment.ledger import grid_results, record
+    from ..experiment.ledger import read as read_ledger
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.ray_runner import run_grid
     from ..experiment.results import collect, results_table, table_markdown, write_tables
@@ -111,6 +112,12 @@ def _experiment(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(output.table(["label", "seed", "run directory", "status"],
                            [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))
+        mine = {r.spec.logdir for r in runs}
+        others = [r for r in read_ledger(args.export or root) if r.spec.logdir not in mine]
+        if others:  # the rest of the grid, from the batches of earlier calls
+            print(f"\nother runs of this grid ({Path(args.export or root) / 'grid.json'}):")
+            print(output.table(["label", "seed", "run directory", "status"],
+                               [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in others]))
         return 0
     Path(root).mkdir(parents=True, exist_ok=True)
     ledger = record(args.export or root, runs)  # this call's runs join those of the grid's earlier calls
