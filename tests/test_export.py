@@ -74,6 +74,10 @@ def test_plot_on_export_equals_plot_on_live(live, tmp_path):
     assert live_rows == export_rows
     assert (tmp_path / "live.md").read_text() == (tmp_path / "export.md").read_text()
     assert live_rows[0]["steps"] == 160 and live_rows[0]["near blue_cube"][0] > 0
+    # the runtime table: the run's own clock survives the downsampling (its last row is kept)
+    live_time, export_time = (json.loads((tmp_path / f"{n}_runtime.json").read_text())[0]["runs"][0]
+                              for n in ("live", "export"))
+    assert live_time["wall_s"] > 0 and export_time["wall_s"] == live_time["wall_s"]
 
 
 def test_export_removes_stale_evaluations(live, tmp_path):

@@ -181,7 +181,9 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and, where runs "
                    "have an eval-final.json, <TABLE>_reach_outcomes.md/.json and, with eval-start-<cube>.json, "
                    "<TABLE>_starts.md/.json: success from home against from near the cube; where probe.json has "
-                   "goal_imagination, <TABLE>_imagination.md/.json: the achiever's pushes real and imagined)")
+                   "goal_imagination, <TABLE>_imagination.md/.json: the achiever's pushes real and imagined; and "
+                   "<TABLE>_runtime.md/.json: each method's wall time per run and how much of it went outside the "
+                   "training steps)")
     p.add_argument("--compare", action="append", default=[], metavar="BASELINE",
                    help="e.g. lexa: each method's final success minus BASELINE's on its purpose cube's groups, "
                    "with a 95%% bootstrap CI over seeds (written as <TABLE>_vs_<BASELINE>.md/.json with --table); "
@@ -200,6 +202,7 @@ def _plot(args: argparse.Namespace) -> int:
     from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.results import apply_names, collect, parse_names, results_table, table_markdown, write_tables
+    from ..experiment.runtime import runtime_markdown, runtime_rows, write_runtime
     from ..experiment.starts import start_rows, starts_markdown, write_starts
 
     names = parse_names(args.name)  # a malformed --name fails before any run is read
@@ -229,6 +232,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_imagination(imagined, f"{args.table}_imagination")
         print("\n" + imagination_markdown(imagined))
+    if runtimes := runtime_rows(groups):  # every run that logged its wall time
+        if args.table:
+            out += write_runtime(runtimes, f"{args.table}_runtime")
+        print("\n" + runtime_markdown(runtimes))
     print("\nwrote: " + ", ".join(str(f) for f in out))
     return 0
 
