@@ -110,14 +110,16 @@ def _experiment(args: argparse.Namespace) -> int:
     if runs:
         runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
     if args.dry_run:
-        print(output.table(["label", "seed", "run directory", "status"],
-                           [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in runs]))
+        def listing(chosen: list[GridRun]) -> str:
+            return output.table(["label", "seed", "run directory", "status"],
+                                [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in chosen])
+
+        print(listing(runs))
         mine = {r.spec.logdir for r in runs}
         others = [r for r in read_ledger(args.export or root) if r.spec.logdir not in mine]
         if others:  # the rest of the grid, from the batches of earlier calls
             print(f"\nother runs of this grid ({Path(args.export or root) / 'grid.json'}):")
-            print(output.table(["label", "seed", "run directory", "status"],
-                               [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in others]))
+            print(listing(others))
         return 0
     Path(root).mkdir(parents=True, exist_ok=True)
     ledger = record(args.export or root, runs)  # this call's runs join those of the grid's earlier calls
