@@ -78,6 +78,12 @@ def test_plot_on_export_equals_plot_on_live(live, tmp_path):
     live_time, export_time = (json.loads((tmp_path / f"{n}_runtime.json").read_text())[0]["runs"][0]
                               for n in ("live", "export"))
     assert live_time["wall_s"] > 0 and export_time["wall_s"] == live_time["wall_s"]
+    # the per-goal table: each goal the run evaluates, alike from the live run and its export
+    live_goals, export_goals = (json.loads((tmp_path / f"{n}_goals.json").read_text()) for n in ("live", "export"))
+    last_eval = json.loads(sorted((live / "eval").glob("step_*.json"))[-1].read_text())
+    assert live_goals == export_goals and set(live_goals[0]["goals"]) == set(last_eval["goals"])
+    table = (tmp_path / "live_goals.md").read_text()
+    assert "| push_blue_0 |" in table and "posture_home" not in table
 
 
 def test_export_removes_stale_evaluations(live, tmp_path):

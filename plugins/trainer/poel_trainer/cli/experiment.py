@@ -180,7 +180,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "method are grouped by label)")
     p.add_argument("-o", "--output", required=True, help="figure path, e.g. fig2.png")
     p.add_argument("--focus", default=None, help="also write the focus plot here")
-    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables (and, where runs "
+    p.add_argument("--table", default=None, help="also write <TABLE>.md/.csv/.json results tables, "
+                   "<TABLE>_goals.md/.json (success per goal over the same last K evaluations) and, where runs "
                    "have an eval-final.json, <TABLE>_reach_outcomes.md/.json and, with eval-start-<cube>.json, "
                    "<TABLE>_starts.md/.json: success from home against from near the cube; where probe.json has "
                    "goal_imagination, <TABLE>_imagination.md/.json: the achiever's pushes real and imagined; and "
@@ -200,6 +201,7 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 def _plot(args: argparse.Namespace) -> int:
     from ..experiment.compare import compare, compare_markdown, write_compare
+    from ..experiment.goals import goal_rows, goals_markdown, write_goals
     from ..experiment.imagination import imagination_markdown, imagination_rows, write_imagination
     from ..experiment.outcomes import outcome_rows, outcomes_markdown, write_outcomes
     from ..experiment.plots import figure2, focus_plot
@@ -222,6 +224,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_compare(rows_vs, f"{args.table}_vs_{_slug(baseline)}")
         print("\n" + compare_markdown(rows_vs))
+    if per_goal := goal_rows(groups, args.last):  # evaluations that record each goal's success
+        if args.table:
+            out += write_goals(per_goal, f"{args.table}_goals")
+        print("\n" + goals_markdown(per_goal))
     if outcomes := outcome_rows(groups):  # runs measured by --diagnostics' eval-final.json
         if args.table:
             out += write_outcomes(outcomes, f"{args.table}_reach_outcomes")
