@@ -1,8 +1,8 @@
-"""``poel goals render`` and ``poel goals verify``: goal images and the scripted proof of the suite.
+"""``poel goals render``, ``verify`` and ``blind``: goal images, the scripted proof, the shortcuts.
 
-Both work on any simulator backend: rendering needs only ``set_state`` and
-``render``, verifying only the Gymnasium environment, so a new physics
-engine gets them for free.
+All work on any simulator backend: rendering needs only ``set_state`` and
+``render``, verifying and the blind move only the Gymnasium environment, so
+a new physics engine gets them for free.
 """
 
 from __future__ import annotations
@@ -30,6 +30,8 @@ def commands() -> list[Command]:
                 "tabletop"),
         Command("goals verify", "prove the goals achievable with a scripted ground-truth controller", _verify_args,
                 _verify, "tabletop"),
+        Command("goals blind", "which goals the arm's posture alone achieves (a straight move, blind to the cubes)",
+                _blind_args, _blind, "tabletop"),
     ]
 
 
@@ -160,3 +162,45 @@ def _verify(args: argparse.Namespace) -> int:
         print(f"{n_ok}/{len(results)} goals achieved on {args.sim} (need {required}; "
               f"episode length {env.episode_length} steps)")
     return 0 if n_ok >= required else 1
+
+
+# ---------------------------------------------------------------- blind
+def _blind_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sim", default="pybullet", help="simulator backend (default: pybullet)")
+    p.add_argument("--goal", action="append", default=[], help="only this goal (repeatable; default: every goal "
+                   "with a cube: reaching, pushing, pick-and-place)")
+    p.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
+    p.add_argument("--json", action="store_true", help="print JSON: the move, the simulator and one record per goal")
+
+
+def _blind(args: argparse.Namespace) -> int:
+    """A measurement, not a check: exit 0 whatever the move achieves."""
+    from dataclasses import asdict
+
+    from poel_task_tabletop.blind import blind_attempt
+    from poel_task_tabletop.env import TabletopEnv
+
+    goals = _selected(args.goal) if args.goal else tuple(g for g in goal_suite() if g.object)
+    env = TabletopEnv(args.sim, obs_mode="state")
+    try:
+        results = [blind_attempt(env, g, seed=args.seed) for g in goals]
+    finally:
+        env.close()
+    solved = [r.goal for r in results if r.success and r.category not in ("posture", "reaching")]
+    if args.json:
+        print(json.dumps({"sim": args.sim, "seed": args.seed, "move": "every free joint straight from home to the "
+                          "goal's posture at full speed, then held; the cubes never looked at",
+                          "episode_length": env.episode_length, "goals": [asdict(r) for r in results],
+                          "solved_blind": solved}, indent=2))
+        return 0
+
+    def cell(x: float | None) -> str:
+        return "-" if x is None else f"{x:.3f}"
+
+    rows = [[r.goal, r.category, "yes" if r.success else "no", cell(r.cube_moved_m), cell(r.closest_hand_m),
+             cell(r.final_to_target_m)] for r in results]
+    print(output.table(["goal", "category", "success", "cube moved (m)", "hand's closest (m)",
+                        "cube to target (m)"], rows))
+    print(f"{len(solved)} goal(s) beyond reaching solved by the arm's posture alone on {args.sim}"
+          + (f": {', '.join(solved)}" if solved else ""))
+    return 0
