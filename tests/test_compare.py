@@ -154,3 +154,42 @@ def test_a_run_named_twice_counts_as_one_seed(grid):
     twice = collect([grid[0], grid[0], Path(str(grid[0]) + "/"), *grid[1:]])  # overlapping globs name it again
     assert sum(len(runs) for runs in twice.values()) == len(grid)
     assert {k: len(v) for k, v in twice.items()} == {k: len(v) for k, v in collect(grid).items()}
+
+
+def _one_push_run(path: Path, method: str, relevant: list[str], seed: int, push_blue_1: float) -> Path:
+    """A run whose only pushing success is ``push_blue_1`` (the push the posture alone solves) at every step."""
+    run = _write_run(path, method, relevant, seed, {})
+    for f in (run / "eval").glob("step_*.json"):
+        data = json.loads(f.read_text())
+        data["goals"]["push_blue_1"] = push_blue_1
+        f.write_text(json.dumps(data))
+    return run
+
+
+def test_exclude_goal_leaves_it_out_of_every_group_and_says_so(tmp_path):
+    runs = [_one_push_run(tmp_path / f"poel-s{s}", "poel", ["blue_cube"], s, 0.5 + 0.1 * s) for s in range(2)]
+    runs += [_one_push_run(tmp_path / f"lexa-s{s}", "lexa", [], s, 0.0) for s in range(2)]
+    kept = {r["group"]: r for r in compare(collect(runs), "lexa")}
+    assert kept["pushing/blue"]["difference"] == pytest.approx(0.55 / 4) and kept["pushing/blue"]["ci_low"] > 0
+    left = {r["group"]: r for r in compare(collect(runs, ["push_blue_1"]), "lexa")}
+    assert left["pushing/blue"]["difference"] == 0.0 and left["pushing/blue"]["excluded_goals"] == ["push_blue_1"]
+    assert "Goals left out of every group: push_blue_1." in compare_markdown(list(left.values()))
+    out = tmp_path / "out"
+    assert main(["plot", *map(str, runs), "-o", str(out / "f.png"), "--table", str(out / "t"), "--compare", "lexa",
+                 "--exclude-goal", "push_blue_1"]) == 0
+    assert "Goals left out of every group: push_blue_1." in (out / "t.md").read_text()
+    assert json.loads((out / "t_vs_lexa.json").read_text())[0]["excluded_goals"] == ["push_blue_1"]
+    per_goal = json.loads((out / "t_goals.json").read_text())
+    assert per_goal[0]["goals"]["push_blue_1"]["runs_with_success"] == 2  # the per-goal table keeps every goal
+
+
+def test_exclude_goal_refuses_a_typo_and_old_files(tmp_path, capsys):
+    run = _write_run(tmp_path / "lexa-s0", "lexa", [], 0, {"posture": 1.0})
+    assert main(["plot", str(run), "-o", str(tmp_path / "f.png"), "--exclude-goal", "push_blu_1"]) == 2
+    assert "push_blu_1" in capsys.readouterr().err
+    old = _write_run(tmp_path / "old-s0", "lexa", [], 0, {})
+    for f in (old / "eval").glob("step_*.json"):
+        f.write_text(json.dumps({"step": int(f.stem[5:]), "categories": {"all": 0.0}}))  # before per-goal results
+    with pytest.raises(PoelError, match="no per-goal results"):
+        collect([old], ["push_blue_1"])
+    assert collect([old])  # without the option the stored groups still read

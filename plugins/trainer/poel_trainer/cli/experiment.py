@@ -193,6 +193,9 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
                    "repeatable, one table per baseline (the paper holds POEL against LEXA and ALAN*)")
     p.add_argument("--last", type=int, default=1, metavar="K",
                    help="a run's final success is the mean of its last K evaluations (default: 1, the final one)")
+    p.add_argument("--exclude-goal", action="append", default=[], metavar="GOAL",
+                   help="leave GOAL out of every group of the figures and tables (repeatable), e.g. a goal the "
+                   "arm's posture alone solves ('poel goals blind'); the per-goal table still lists it")
     p.add_argument("--name", action="append", default=[], metavar="NAME=GLOB",
                    help="label the runs GLOB matches NAME in the figures and tables (repeatable, first match wins; "
                    "a GLOB without '/' matches the directory name), e.g. "
@@ -210,7 +213,7 @@ def _plot(args: argparse.Namespace) -> int:
     from ..experiment.starts import start_rows, starts_markdown, write_starts
 
     names = parse_names(args.name)  # a malformed --name fails before any run is read
-    groups = apply_names(collect(args.runs), names)
+    groups = apply_names(collect(args.runs, args.exclude_goal), names)
     # every baseline checked before any figure is drawn: a bad one fails first
     diffs = [(baseline, compare(groups, baseline, last=args.last)) for baseline in args.compare]
     out = [figure2(groups, args.output)]

@@ -26,7 +26,7 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
-from .results import final_success, markdown_table, write_md_json
+from .results import excluded_goals, final_success, markdown_table, write_md_json
 
 #: The goal categories that belong to one cube (posture belongs to none).
 PURPOSE_CATEGORIES = ("reaching", "pushing", "pick_place")
@@ -113,7 +113,8 @@ def compare(groups: dict[str, list[dict[str, Any]]], baseline: str = "lexa", res
                              "seeds": len(a), "baseline_seeds": len(b), "mean": float(np.mean(a)),
                              "baseline_mean": float(np.mean(b)), "difference": diff, "ci_low": low,
                              "ci_high": high, "excludes_zero": (low > 0 or high < 0) if enough else None,
-                             "resamples": resamples, "rng_seed": seed, "last": last})
+                             "resamples": resamples, "rng_seed": seed, "last": last,
+                             "excluded_goals": excluded_goals(runs)})
     return rows
 
 
@@ -132,6 +133,8 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
     note = (f"Final success ({which}; mean over goals of each goal's mean over its evaluation episodes); "
             f"95% percentile bootstrap over seeds, each method's seeds resampled independently, {rows[0]['resamples']} "
             f"resamples, RNG seed {rows[0]['rng_seed']}. 'n < 2': a side with one seed has no spread to resample.")
+    if left_out := sorted({g for r in rows for g in r.get("excluded_goals", [])}):
+        note += f" Goals left out of every group: {', '.join(left_out)}."
     return markdown_table(head, cells) + "\n\n" + note
 
 

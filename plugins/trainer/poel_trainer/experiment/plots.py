@@ -121,6 +121,10 @@ def figure2(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path:
                 Line2D([], [], color="0.3", ls="--", label="other cube")]
     if marks:
         handles.append(Line2D([], [], color="0.3", ls=":", label="purpose changed"))
+    from .results import excluded_goals
+
+    if left_out := excluded_goals([r for v in groups.values() for r in v]):
+        handles.append(Line2D([], [], color="none", label=f"left out: {', '.join(left_out)}"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 6), frameon=False, fontsize=8)
     fig.tight_layout(rect=(0, 0.1 if len(purposes) == 1 else 0.06, 1, 1))
     out = Path(out)

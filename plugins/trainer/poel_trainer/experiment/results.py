@@ -7,7 +7,7 @@ import fnmatch
 import io
 import json
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +40,7 @@ def run_label(meta: dict[str, Any]) -> str:
     return f"{name} [{', '.join(relevant)}]" if relevant else name
 
 
-def eval_groups(data: dict[str, Any], task: str | None = None) -> dict[str, float]:
+def eval_groups(data: dict[str, Any], task: str | None = None, exclude: Sequence[str] = ()) -> dict[str, float]:
     """Success per goal group of one evaluation file, as means of its per-goal means.
 
     An evaluation with several episodes per goal stores each goal's mean;
@@ -48,6 +48,8 @@ def eval_groups(data: dict[str, Any], task: str | None = None) -> dict[str, floa
     evaluated with ``run.eval_episodes=3`` weighs every goal equally. Files
     without per-goal results (or naming goals this scene lacks) keep their
     stored ``categories``. ``task``: the run's (None: the default task).
+    ``exclude``: goals left out of every group (a shortcut goal, see ``poel
+    goals blind``); the caller checks that the file has per-goal results.
     """
     from poel_core.task import DEFAULT_TASK, get_task
 
@@ -58,7 +60,18 @@ def eval_groups(data: dict[str, Any], task: str | None = None) -> dict[str, floa
     suite = spec.goals()
     if not goals or not set(goals) <= {g.name for g in suite}:
         return dict(data["categories"])
-    return summarise({k: float(v) for k, v in goals.items()}, suite, spec)
+    return summarise({k: float(v) for k, v in goals.items() if k not in exclude}, suite, spec)
+
+
+def check_excluded(exclude: Sequence[str], task: str | None = None) -> None:
+    """Every goal to leave out must be one of the task's goals: a typo would silently leave nothing out."""
+    from poel_core.task import DEFAULT_TASK, get_task
+
+    names = {g.name for g in get_task(task or DEFAULT_TASK).goals()}
+    unknown = sorted(set(exclude) - names)
+    if unknown:
+        raise ConfigError(f"--exclude-goal names no goal of the {task or DEFAULT_TASK!r} task: {', '.join(unknown)}",
+                          "'poel goals list' names the goals")
 
 
 def focus_segments(rows: Sequence[dict[str, Any]]) -> list[int]:
@@ -156,11 +169,12 @@ def read_record(path: Path) -> dict[str, Any] | None:
     return data[0] if isinstance(data, list) else data
 
 
-def load_run(path: str | Path) -> dict[str, Any]:
+def load_run(path: str | Path, exclude: Sequence[str] = ()) -> dict[str, Any]:
     """One run: label, evaluation curve (step -> group success) and whole-run focus metrics.
 
     Works on a live run directory and on one exported by ``poel export``
     alike: both hold ``run.json``, ``eval/step_*.json`` and ``metrics.jsonl``.
+    ``exclude``: goals left out of every group of the curve.
     """
     from ..run.metrics import read
 
@@ -169,12 +183,17 @@ def load_run(path: str | Path) -> dict[str, Any]:
         raise PoelError(f"{path} is not a run directory (no run.json)",
                         "pass directories written by 'poel run' or 'poel export'")
     meta = json.loads((path / "run.json").read_text())
+    if exclude:
+        check_excluded(exclude, meta.get("task"))
     curve = []
     distances = []  # (step, group -> mean final distance), for evaluations that recorded one
     episodes = []
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
-        curve.append((int(data["step"]), eval_groups(data, meta.get("task"))))  # no task recorded: tabletop
+        if exclude and not data.get("goals"):
+            raise PoelError(f"{f} has no per-goal results, so --exclude-goal cannot leave goals out of its groups",
+                            "re-evaluate the run's checkpoints with 'poel eval', or drop --exclude-goal")
+        curve.append((int(data["step"]), eval_groups(data, meta.get("task"), exclude)))  # no task: tabletop
         if data.get("category_distances"):
             distances.append((int(data["step"]), dict(data["category_distances"])))
         episodes.append(int(data.get("episodes", 1)))
@@ -184,7 +203,7 @@ def load_run(path: str | Path) -> dict[str, Any]:
             "focus": focus_from_rows(read(path / "metrics.jsonl")),
             "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
             "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0,
-            "config": meta["config"], "agent": meta.get("agent", "lexa")}
+            "config": meta["config"], "agent": meta.get("agent", "lexa"), "excluded_goals": sorted(exclude)}
 
 
 #: Config keys that say how a run was kept, not what it learned: they never split a group.
@@ -232,7 +251,7 @@ def _closest_preset(agent: str, flat: dict[str, str]) -> dict[str, str]:
     return max(presets, key=lambda p: sum(flat.get(k) == v for k, v in p.items()), default={})
 
 
-def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
+def collect(paths: Iterable[str | Path], exclude: Sequence[str] = ()) -> dict[str, list[dict[str, Any]]]:
     """Runs grouped by label (one group = one method, its seeds).
 
     Runs of one method trained with different settings are different
@@ -242,7 +261,8 @@ def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
     another. Keys that only say how a run was kept (``BOOKKEEPING``) do not
     count. A directory named twice (two globs that overlap, such as
     ``poel-blue-s*`` and ``poel-blue-starts-only-s*``) is read once, so it
-    never counts as two seeds.
+    never counts as two seeds. ``exclude``: goals left out of every group
+    (:func:`load_run`).
     """
     groups: dict[str, list[dict[str, Any]]] = {}
     seen: set[Path] = set()
@@ -250,7 +270,7 @@ def collect(paths: Iterable[str | Path]) -> dict[str, list[dict[str, Any]]]:
         if (key := Path(p).resolve()) in seen:
             continue
         seen.add(key)
-        run = load_run(p)
+        run = load_run(p, exclude)
         groups.setdefault(run["label"], []).append(run)
     out: dict[str, list[dict[str, Any]]] = {}
     for label, runs in groups.items():
@@ -333,6 +353,11 @@ def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[s
     return dict(sorted(out.items(), key=lambda kv: order.get(kv[0], len(names))))
 
 
+def excluded_goals(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The goals left out of the groups of these runs (every run of one call leaves out the same)."""
+    return sorted({g for r in runs for g in r.get("excluded_goals", [])})
+
+
 def mean_se(values: Sequence[float]) -> tuple[float, float]:
     arr = np.asarray(values, dtype=float)
     if arr.size == 0:
@@ -378,6 +403,7 @@ def results_table(groups: dict[str, list[dict[str, Any]]], last: int = 1) -> lis
     for label, runs in groups.items():
         finals = [final_success(r, last) for r in runs if r["curve"]]
         row: dict[str, Any] = {"method": label, "seeds": len(finals), "last": last,
+                               "excluded_goals": excluded_goals(runs),
                                "steps": max((r["curve"][-1][0] for r in runs if r["curve"]), default=0),
                                "episodes": min((r["eval_episodes"] for r in runs if r["curve"]), default=0)}
         for g in TABLE_GROUPS:
@@ -420,6 +446,8 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                                ([r["method"], str(r["distance seeds"]),
                                  *(_cell(r[f"distance {g}"], 3) for g in DISTANCE_GROUPS)] for r in rows))
         out += [table, DISTANCE_NOTE]
+    if left_out := sorted({g for r in rows for g in r.get("excluded_goals", [])}):
+        out.insert(1, f"Goals left out of every group: {', '.join(left_out)}.")
     last = max((r.get("last", 1) for r in rows), default=1)
     if last > 1:  # say what "final" means when it is not the final evaluation alone
         out.insert(1, f"Success: each run's mean over its last {last} evaluations, then mean ± standard error "
