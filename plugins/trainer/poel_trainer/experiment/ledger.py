@@ -13,7 +13,8 @@ call still knows the grid), else in the ``--root`` of the runs.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import fields
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from ..launch import LaunchSpec
 from .grid import GridRun, completed_in, export_dir
 
 LEDGER = "grid.json"
+LOCK = "grid.json.lock"
 
 
 def read(where: str | Path) -> list[GridRun]:
@@ -40,16 +42,41 @@ def read(where: str | Path) -> list[GridRun]:
                           "restore it from git, or move it aside: the next call then starts a new one") from err
 
 
+@contextmanager
+def _locked(where: Path) -> Iterator[None]:
+    """Hold ``grid.json.lock`` in ``where`` exclusively: one ledger update at a time.
+
+    Why: two ``poel experiment`` calls on one export (two batches started at
+    once, or on two machines sharing the directory) each read the ledger, add
+    their runs and write it back; unlocked, the later write drops the other
+    call's runs. ``flock`` waits for the holder and dies with its process,
+    so a killed call never leaves a stale lock. Where ``fcntl`` does not
+    exist (Windows) updates go unlocked.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on POSIX
+        yield
+        return
+    where.mkdir(parents=True, exist_ok=True)
+    with open(where / LOCK, "a") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
 def record(where: str | Path, runs: Sequence[GridRun]) -> list[GridRun]:
     """Add ``runs`` to the ledger in ``where`` and return all it holds, earlier runs first."""
-    merged = {r.spec.logdir: r for r in read(where)}
-    for run in runs:
-        merged[run.spec.logdir] = run  # a run launched again with other settings: its latest spec
     path = Path(where) / LEDGER
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps([r.to_dict() for r in merged.values()], indent=2))
-    tmp.replace(path)  # never a half-written ledger
+    with _locked(path.parent):
+        merged = {r.spec.logdir: r for r in read(where)}
+        for run in runs:
+            merged[run.spec.logdir] = run  # a run launched again with other settings: its latest spec
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps([r.to_dict() for r in merged.values()], indent=2))
+        tmp.replace(path)  # never a half-written ledger
     return list(merged.values())
 
 
