@@ -28,6 +28,7 @@ from poel_core.simulator import Simulator
 from poel_core.state import SimState
 
 from .. import kinematics, success
+from ..blind import blind_attempt
 from ..env import TabletopEnv
 from ..goals import get_goal, goal_suite
 from ..scene import DEFAULT_SCENE
@@ -399,6 +400,20 @@ class CrossBackendConformance(TaskConformance, PairFixtures):
             goal = get_goal(name)
             pa, pb = (attempt(e, goal).final_state.position(goal.object) for e in envs)
             assert np.linalg.norm(pa - pb) < 0.03, f"{name}: pushed cubes {np.linalg.norm(pa - pb):.3f} m apart"
+
+    def test_blind_posture_moves_solve_the_same_goals(self, pair):
+        """Which reaching and pushing goals the arm's posture alone solves (``poel goals blind``) is the task's,
+        not the engine's: a backend whose sweeps solve other goals scores learners differently."""
+        envs = pair_envs(pair)
+        for goal in goal_suite():
+            if goal.category not in ("reaching", "pushing"):
+                continue
+            a, b = (blind_attempt(e, goal) for e in envs)
+            assert a.success == b.success, (
+                f"{goal.name}: the blind move succeeds on {pair.a}={a.success}, {pair.b}={b.success}")
+            assert abs(a.cube_moved_m - b.cube_moved_m) < 0.05, (
+                f"{goal.name}: the blind move moves the cube {a.cube_moved_m:.3f} m on {pair.a}, "
+                f"{b.cube_moved_m:.3f} m on {pair.b}")
 
     def test_open_loop_actions_move_the_arm_alike(self, pair):
         """The same 30 random actions: the measured joints never drift more than 0.1 rad apart."""
