@@ -29,6 +29,7 @@ ARM_FORCE = 300.0  # N m, the iiwa's joint effort in the SDF
 ARM_POSITION_GAIN = 0.3
 ARM_VELOCITY_GAIN = 1.0
 VISUALS = ("lowpoly", "full")
+FAR = 50.0  # m: where reset parks the cubes for a moment, out of reach of every other body
 
 
 def _robot_sdf(visual: str) -> str:
@@ -77,7 +78,12 @@ class PyBulletSim:
 
     # ------------------------------------------------------------------ protocol
     def reset(self, seed: int | None = None) -> SimState:
-        """Home pose, objects at their scene poses; ``seed`` is unused (the start is fixed)."""
+        """Home pose, objects at their scene poses; ``seed`` is unused (the start is fixed).
+
+        The same actions after any reset give the same episode, whatever ran
+        before: the contacts of the previous episode are forgotten first.
+        """
+        self._forget_contacts()
         p.restoreState(self._snapshot, physicsClientId=self._client)
         self.control(np.array(self.scene.robot.home, dtype=float), self.scene.robot.gripper_open)
         self._state = None
@@ -181,6 +187,24 @@ class PyBulletSim:
         for index, name in enumerate(self._names):
             lut[self._objects[name] + 1] = index
         return lut
+
+    def _forget_contacts(self) -> None:
+        """Drop Bullet's cached contact manifolds, which ``restoreState`` keeps.
+
+        Why: the solver warm-starts from the contact points it cached in the
+        previous step, and restoring a snapshot restores bodies, not that
+        cache. An episode that ended with the gripper on a cube then starts
+        the next one with stale contacts, and the same scripted push ends up
+        to 1.4 cm apart from one reset to the next. Moving every cube out of
+        reach of everything and running collision detection once empties the
+        cache; the snapshot then puts the bodies back.
+        """
+        c = self._client
+        for i, body in enumerate(self.bodies.cubes.values()):
+            p.resetBasePositionAndOrientation(body, (FAR + i, FAR, FAR), (0.0, 0.0, 0.0, 1.0), physicsClientId=c)
+        for j in range(p.getNumJoints(self._robot, physicsClientId=c)):
+            p.resetJointState(self._robot, j, 0.0, 0.0, physicsClientId=c)  # the arm upright, touching nothing
+        p.performCollisionDetection(physicsClientId=c)
 
     def _teleport(self, joints: np.ndarray, closure: float) -> None:
         c, r = self._client, self._robot

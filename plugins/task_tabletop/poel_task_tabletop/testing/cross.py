@@ -198,6 +198,27 @@ class TaskConformance(SimulatorFixtures):
         assert result.success, f"{goal}: the scripted controller failed"
         assert result.plan_steps < env.episode_length
 
+    def test_an_episode_does_not_depend_on_the_ones_before(self, sim_name):
+        """A reset forgets the last episode: the same push ends alike on a fresh build and after other contacts.
+
+        Evaluation runs every goal's episodes one after another in one
+        simulator; state a reset leaves behind (a physics engine's contact
+        cache) makes an outcome depend on the goal evaluated before it.
+        """
+        env = TabletopEnv(sim_name, obs_mode="state")
+        goal = get_goal("push_blue_3")
+        try:
+            first = attempt(env, goal).final_state
+            for other in ("push_green_1", "place_blue_left_box_over", "push_blue_3"):
+                attempt(env, get_goal(other))
+            again = attempt(env, goal).final_state
+        finally:
+            env.close()
+        assert np.allclose(again.joints, first.joints, atol=1e-6)
+        for cube in DEFAULT_SCENE.cubes:
+            gap = np.linalg.norm(again.position(cube.name) - first.position(cube.name))
+            assert gap <= 1e-6, f"{cube.name} ends {gap * 100:.2f} cm from where the first episode left it"
+
     def test_gripper_reports_a_held_cube_between_open_and_closed(self, sim):
         closure = hold_cube(sim, "blue_cube")
         assert 0.15 < closure < 0.85, f"closure {closure:.2f} while holding a 5 cm cube"
