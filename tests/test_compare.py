@@ -193,3 +193,11 @@ def test_exclude_goal_refuses_a_typo_and_old_files(tmp_path, capsys):
     with pytest.raises(PoelError, match="no per-goal results"):
         collect([old], ["push_blue_1"])
     assert collect([old])  # without the option the stored groups still read
+
+
+def test_exclude_goal_refuses_goals_of_another_scene():
+    goals = {g.name: 0.0 for g in GOALS} | {"push_purple_0": 1.0}  # a goal this task does not have
+    data = {"step": 7, "goals": goals, "categories": {"pushing/blue": 0.5}}
+    assert eval_groups(data) == {"pushing/blue": 0.5}  # without the option: the stored groups
+    with pytest.raises(PoelError, match="no per-goal results"):
+        eval_groups(data, exclude=["push_blue_1"])

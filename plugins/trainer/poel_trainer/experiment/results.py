@@ -59,6 +59,10 @@ def eval_groups(data: dict[str, Any], task: str | None = None, exclude: Sequence
     spec = get_task(task or DEFAULT_TASK)
     suite = spec.goals()
     if not goals or not set(goals) <= {g.name for g in suite}:
+        if exclude:  # the stored groups hold every goal: leaving one out is impossible here
+            raise PoelError(f"the evaluation at step {data.get('step')} has no per-goal results of the "
+                            f"{task or DEFAULT_TASK!r} task's goals, so --exclude-goal cannot apply to it",
+                            "re-evaluate the run's checkpoints with 'poel eval', or drop --exclude-goal")
         return dict(data["categories"])
     return summarise({k: float(v) for k, v in goals.items() if k not in exclude}, suite, spec)
 
