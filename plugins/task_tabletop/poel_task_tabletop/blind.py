@@ -42,7 +42,7 @@ class BlindOutcome:
 
 def blind_attempt(env: TabletopEnv, goal: Goal, seed: int = 0) -> BlindOutcome:
     """Reset, move every free joint straight to the goal's posture at full speed, hold, and score the end."""
-    _, info = env.reset(seed=seed)
+    env.reset(seed=seed)
     state = env.sim.get_state()
     cube0 = np.array(state.position(goal.object)) if goal.object else None
     # one joint waypoint that never ends early: the move holds the posture for the rest of the episode

@@ -133,7 +133,7 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
     note = (f"Final success ({which}; mean over goals of each goal's mean over its evaluation episodes); "
             f"95% percentile bootstrap over seeds, each method's seeds resampled independently, {rows[0]['resamples']} "
             f"resamples, RNG seed {rows[0]['rng_seed']}. 'n < 2': a side with one seed has no spread to resample.")
-    if left_out := sorted({g for r in rows for g in r.get("excluded_goals", [])}):
+    if left_out := excluded_goals(rows):
         note += f" Goals left out of every group: {', '.join(left_out)}."
     return markdown_table(head, cells) + "\n\n" + note
 

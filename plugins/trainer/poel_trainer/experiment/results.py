@@ -60,8 +60,8 @@ def eval_groups(data: dict[str, Any], task: str | None = None, exclude: Sequence
     suite = spec.goals()
     if not goals or not set(goals) <= {g.name for g in suite}:
         if exclude:  # the stored groups hold every goal: leaving one out is impossible here
-            raise PoelError(f"the evaluation at step {data.get('step')} has no per-goal results of the "
-                            f"{task or DEFAULT_TASK!r} task's goals, so --exclude-goal cannot apply to it",
+            raise PoelError(f"no per-goal results of the {task or DEFAULT_TASK!r} task's goals, so "
+                            "--exclude-goal cannot leave goals out of its groups",
                             "re-evaluate the run's checkpoints with 'poel eval', or drop --exclude-goal")
         return dict(data["categories"])
     return summarise({k: float(v) for k, v in goals.items() if k not in exclude}, suite, spec)
@@ -194,10 +194,10 @@ def load_run(path: str | Path, exclude: Sequence[str] = ()) -> dict[str, Any]:
     episodes = []
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
-        if exclude and not data.get("goals"):
-            raise PoelError(f"{f} has no per-goal results, so --exclude-goal cannot leave goals out of its groups",
-                            "re-evaluate the run's checkpoints with 'poel eval', or drop --exclude-goal")
-        curve.append((int(data["step"]), eval_groups(data, meta.get("task"), exclude)))  # no task: tabletop
+        try:
+            curve.append((int(data["step"]), eval_groups(data, meta.get("task"), exclude)))  # no task: tabletop
+        except PoelError as err:  # the file the error is about
+            raise PoelError(f"{f}: {err.message}", err.hint) from None
         if data.get("category_distances"):
             distances.append((int(data["step"]), dict(data["category_distances"])))
         episodes.append(int(data.get("episodes", 1)))
@@ -357,9 +357,9 @@ def apply_names(groups: dict[str, list[dict[str, Any]]], names: Sequence[tuple[s
     return dict(sorted(out.items(), key=lambda kv: order.get(kv[0], len(names))))
 
 
-def excluded_goals(runs: Sequence[Mapping[str, Any]]) -> list[str]:
-    """The goals left out of the groups of these runs (every run of one call leaves out the same)."""
-    return sorted({g for r in runs for g in r.get("excluded_goals", [])})
+def excluded_goals(records: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The goals left out of the groups of these runs or table rows (one call leaves out the same for all)."""
+    return sorted({g for r in records for g in r.get("excluded_goals", [])})
 
 
 def mean_se(values: Sequence[float]) -> tuple[float, float]:
@@ -450,7 +450,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                                ([r["method"], str(r["distance seeds"]),
                                  *(_cell(r[f"distance {g}"], 3) for g in DISTANCE_GROUPS)] for r in rows))
         out += [table, DISTANCE_NOTE]
-    if left_out := sorted({g for r in rows for g in r.get("excluded_goals", [])}):
+    if left_out := excluded_goals(rows):
         out.insert(1, f"Goals left out of every group: {', '.join(left_out)}.")
     last = max((r.get("last", 1) for r in rows), default=1)
     if last > 1:  # say what "final" means when it is not the final evaluation alone
