@@ -1,4 +1,5 @@
-"""``poel goals render``, ``verify`` and ``blind``: goal images, the scripted proof, the shortcuts.
+"""``poel goals render``, ``verify``, ``blind`` and ``wander``: goal images, the scripted proof, the shortcuts,
+and what random actions find.
 
 All work on any simulator backend: rendering needs only ``set_state`` and
 ``render``, verifying and the blind move only the Gymnasium environment, so
@@ -32,6 +33,8 @@ def commands() -> list[Command]:
                 _verify, "tabletop"),
         Command("goals blind", "which goals the arm's posture alone achieves (a straight move, blind to the cubes)",
                 _blind_args, _blind, "tabletop"),
+        Command("goals wander", "what random actions from home or a near-cube start find, per simulator",
+                _wander_args, _wander, "tabletop"),
     ]
 
 
@@ -203,4 +206,59 @@ def _blind(args: argparse.Namespace) -> int:
                         "cube to target (m)"], rows))
     print(f"{len(solved)} goal(s) beyond reaching solved by the arm's posture alone on {args.sim}"
           + (f": {', '.join(solved)}" if solved else ""))
+    return 0
+
+
+# ---------------------------------------------------------------- wander
+def _wander_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sim", action="append", default=[],
+                   help="simulator backend (repeatable, one column each; default: pybullet)")
+    p.add_argument("--start", choices=("home", "near"), default="home",
+                   help="episodes from the arm's home pose or near a cube, as POEL's and ALAN*'s starts")
+    p.add_argument("--object", default=None, help="the cube of a near start (default: a random cube per episode)")
+    p.add_argument("--episodes", type=int, default=30, help="episodes per simulator (default: 30)")
+    p.add_argument("--length", type=int, default=None,
+                   help="steps per episode (default: the scene's 150; the cpu preset trains on 50)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts and the actions (default: 0)")
+    p.add_argument("--json", action="store_true", help="print JSON: one record per simulator")
+
+
+def _wander(args: argparse.Namespace) -> int:
+    """A measurement, not a check: exit 0 whatever the arm finds."""
+    from dataclasses import asdict
+
+    from poel_task_tabletop.env import TabletopEnv
+    from poel_task_tabletop.wander import MOVED_M, PROXIMITY_NOTE, wander
+
+    from .scene import DEFAULT_SCENE
+
+    cubes = [c.name for c in DEFAULT_SCENE.cubes]
+    if args.object is not None and args.object not in cubes:
+        raise ConfigError(f"unknown cube {args.object!r}", f"choose one of: {', '.join(cubes)}")
+    if args.object is not None and args.start != "near":
+        raise ConfigError("--object names the cube of a near start", "add --start near, or leave --object out")
+    for name, value in (("--episodes", args.episodes), ("--length", args.length)):
+        if value is not None and value < 1:
+            raise ConfigError(f"{name} must be at least 1, got {value}", f"e.g. {name} 30")
+    results = []
+    for sim in args.sim or ["pybullet"]:
+        env = TabletopEnv(sim, obs_mode="state", episode_length=args.length)
+        try:
+            results.append(wander(env, args.episodes, args.start, args.object, args.seed))
+        finally:
+            env.close()
+    if args.json:
+        print(json.dumps({"seed": args.seed, "actions": "uniform in [-1, 1] per dimension",
+                          "results": [asdict(r) for r in results]}, indent=2))
+        return 0
+    rows = [["hand's step (m)", *(f"{r.hand_step_m:.3f}" for r in results)]]
+    for cube in cubes:
+        rows += [[f"{cube}: near", *(f"{r.near[cube]:.3f}" for r in results)],
+                 [f"{cube}: lifted", *(f"{r.lifted[cube]:.4f}" for r in results)],
+                 [f"{cube}: largest move (m)", *(f"{r.cube_moved_m[cube]:.3f}" for r in results)],
+                 [f"{cube}: episodes moved", *(f"{r.moved_episodes[cube]:.2f}" for r in results)]]
+    print(output.table(["per step, or per episode", *(r.sim for r in results)], rows))
+    first = results[0]
+    print(f"{first.episodes} episodes of {first.steps // first.episodes} random actions from {first.start} per "
+          f"simulator, seed {args.seed}; near: {PROXIMITY_NOTE}; moved: over {MOVED_M:.2f} m in the table plane")
     return 0
