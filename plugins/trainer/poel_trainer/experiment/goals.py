@@ -21,11 +21,15 @@ import numpy as np
 from .results import markdown_table
 
 
-def run_goal_success(path: str | Path, last: int) -> dict[str, float]:
-    """One run's success per goal, the mean of its last ``last`` evaluations ({} when none records goals)."""
+def goal_records(path: str | Path) -> list[dict[str, float]]:
+    """Every evaluation's success per goal, in step order (evaluations that predate per-goal records skipped)."""
     files = sorted((Path(path) / "eval").glob("step_*.json"))
-    records = [json.loads(f.read_text()).get("goals") for f in files]
-    records = [r for r in records if r][-last:]
+    return [r for r in (json.loads(f.read_text()).get("goals") for f in files) if r]
+
+
+def run_goal_success(records: Sequence[Mapping[str, float]], last: int) -> dict[str, float]:
+    """One run's success per goal, the mean of its last ``last`` records ({} when there are none)."""
+    records = list(records)[-last:]
     if not records:
         return {}
     names = [g for g in records[-1] if all(g in r for r in records)]
@@ -33,10 +37,15 @@ def run_goal_success(path: str | Path, last: int) -> dict[str, float]:
 
 
 def goal_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]], last: int = 1) -> list[dict[str, Any]]:
-    """Per method: runs, and per goal the mean success over runs and the runs with any success."""
+    """Per method: runs, and per goal the mean success over runs and the runs with any success.
+
+    A run is a :func:`~.results.load_run` record, whose ``goal_records`` were
+    read with its curve; a bare ``{"path": ...}`` is read here.
+    """
     rows = []
     for label, runs in groups.items():
-        found = [s for s in (run_goal_success(run["path"], last) for run in runs) if s]
+        records = (run["goal_records"] if "goal_records" in run else goal_records(run["path"]) for run in runs)
+        found = [s for s in (run_goal_success(r, last) for r in records) if s]
         if not found:
             continue
         names = [g for g in found[0] if all(g in s for s in found)]
