@@ -203,6 +203,7 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from ..experiment.agreement import agreement_markdown, agreement_rows, write_agreement
     from ..experiment.compare import compare, compare_markdown, write_compare
     from ..experiment.goals import goal_rows, goals_markdown, write_goals
     from ..experiment.imagination import imagination_markdown, imagination_rows, write_imagination
@@ -231,6 +232,10 @@ def _plot(args: argparse.Namespace) -> int:
         if args.table:
             out += write_goals(per_goal, f"{args.table}_goals")
         print("\n" + goals_markdown(per_goal))
+    if agreeing := agreement_rows(groups):  # evaluations with several episodes per goal
+        if args.table:
+            out += write_agreement(agreeing, f"{args.table}_agreement")
+        print("\n" + agreement_markdown(agreeing))
     if outcomes := outcome_rows(groups):  # runs measured by --diagnostics' eval-final.json
         if args.table:
             out += write_outcomes(outcomes, f"{args.table}_reach_outcomes")

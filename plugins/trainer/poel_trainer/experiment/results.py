@@ -192,11 +192,12 @@ def load_run(path: str | Path, exclude: Sequence[str] = ()) -> dict[str, Any]:
     curve = []
     distances = []  # (step, group -> mean final distance), for evaluations that recorded one
     episodes = []
-    per_goal = []  # each evaluation's success per goal (the per-goal table), where recorded
+    per_goal, goal_episodes = [], []  # each evaluation's success per goal and its episodes, where recorded
     for f in sorted((path / "eval").glob("step_*.json")) if (path / "eval").exists() else []:
         data = json.loads(f.read_text())
         if data.get("goals"):
             per_goal.append(dict(data["goals"]))
+            goal_episodes.append(int(data.get("episodes", 1)))
         try:
             curve.append((int(data["step"]), eval_groups(data, meta.get("task"), exclude)))  # no task: tabletop
         except PoelError as err:  # the file the error is about
@@ -206,8 +207,8 @@ def load_run(path: str | Path, exclude: Sequence[str] = ()) -> dict[str, Any]:
         episodes.append(int(data.get("episodes", 1)))
     method = meta["config"].get("method", {})
     return {"path": str(path), "label": run_label(meta), "seed": meta.get("seed"), "curve": curve,
-            "distance_curve": distances, "goal_records": per_goal,
-            "focus": focus_from_rows(read(path / "metrics.jsonl")),
+            "distance_curve": distances, "goal_records": per_goal, "goal_episodes": goal_episodes,
+            "task": meta.get("task"), "focus": focus_from_rows(read(path / "metrics.jsonl")),
             "method": "random" if meta.get("agent") == "random" else (method.get("name") or meta.get("agent", "run")),
             "relevant": list(method.get("relevant") or []), "eval_episodes": episodes[-1] if episodes else 0,
             "config": meta["config"], "agent": meta.get("agent", "lexa"), "excluded_goals": sorted(exclude)}
