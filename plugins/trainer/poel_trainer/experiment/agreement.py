@@ -14,6 +14,7 @@ solves agree trivially at 0.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from .results import markdown_table
@@ -59,6 +60,7 @@ def agreement_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[di
 
 
 def agreement_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Methods and categories down; the shares across, with a note on what a cell is."""
     head = ["method", "category", "cells", "all episodes failed", "all succeeded", "episodes split"]
     body = [[r["method"], r["category"], str(r["cells"]), f"{r['all_failed']:.2f}", f"{r['all_succeeded']:.2f}",
              f"{r['split']:.2f}"] for r in rows]
@@ -68,7 +70,7 @@ def agreement_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         "episodes succeeded and some failed, the cells one episode per goal would misread.")])
 
 
-def write_agreement(rows: Sequence[Mapping[str, Any]], out_stem: str) -> list:
+def write_agreement(rows: Sequence[Mapping[str, Any]], out_stem: str | Path) -> list[Path]:
     """``<stem>.md`` and ``<stem>.json``."""
     from .results import write_md_json
 
