@@ -254,6 +254,8 @@ def test_report_of_the_committed_grid(tmp_path):
     row = re.search(r"<td>posture_right</td>.*?</tr>", page).group(0)
     cells = re.findall(r'class="success"[^>]*>([^<]+)<', row)
     assert cells[0] == f"{np.mean([s['posture_right'] for s in seeds]):.2f}"
+    agreement = re.search(r'<table id="agreement">.*?</table>', page, re.S).group(0)
+    assert agreement.count("<tr><td>lexa</td><td>") == 4  # posture, reaching, pushing, pick_place
 
 
 def test_report_bad_input(tmp_path, capsys):

@@ -146,6 +146,18 @@ def _groups_table(rows: Sequence[dict[str, Any]]) -> str:
     return f'<table id="groups"><tr>{head}</tr>{"".join(body)}</table>'
 
 
+def _agreement_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Per method and goal category: the (goal, evaluation) cells whose episodes agree or split."""
+    if not rows:
+        return '<p class="note">No evaluation with two or more episodes per goal.</p>'
+    head = "".join(f"<th>{c}</th>" for c in ["method", "category", "cells", "all episodes failed", "all succeeded",
+                                              "episodes split"])
+    body = "".join(f"<tr><td>{html.escape(r['method'])}</td><td>{html.escape(r['category'])}</td><td>{r['cells']}</td>"
+                   f"<td>{r['all_failed']:.2f}</td><td>{r['all_succeeded']:.2f}</td><td>{r['split']:.2f}</td></tr>"
+                   for r in rows)
+    return f'<table id="agreement"><tr>{head}</tr>{body}</table>'
+
+
 def _success_td(value: float | None) -> str:
     if value is None:
         return '<td class="success">-</td>'
@@ -198,6 +210,7 @@ def _videos_section(media: Sequence[tuple[str, dict[str, Any]]]) -> str:
 
 def build(path: str | Path, videos: str | Path | None = None) -> str:
     """The report page of ``path`` (a run or a directory of runs) as one HTML string."""
+    from ..experiment.agreement import agreement_rows
     from ..experiment.results import collect, results_table
 
     runs = find_runs(path)
@@ -259,6 +272,10 @@ category (mean and standard error over seeds; solid: the purpose cube's goals, d
 effector within 15 cm of each cube.</figcaption></figure>
 <h2>Success per goal group</h2>
 {_groups_table(results_table(groups))}
+<h2>Do a goal's evaluation episodes agree?</h2>
+<p class="note">One goal at one evaluation is a cell; its episodes start from the same state and differ only through
+the agent's sampling. Where they split, one episode per goal would read a 0 or a 1.</p>
+{_agreement_table(agreement_rows(groups))}
 <h2>Success per goal</h2>
 <p class="note">Final success of the last evaluation during training (mean over seeds); the final frame is that of
 the first recorded episode of the goal.</p>
