@@ -24,6 +24,8 @@ from .success import labels
 
 #: A cube counts as moved in an episode when it got this far (m, table plane) from where it started.
 MOVED_M = 0.01
+#: What the proximity share counts, for the table's caption.
+PROXIMITY_NOTE = f"hand within {T.PROXIMITY_RADIUS:.2f} m (the proximity label)"
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,3 @@ def wander(env: TabletopEnv, episodes: int = 30, start: str = "home", cube: str 
         hand_step_m=hand_travel / n,
     )
 
-
-#: What the proximity share counts, for the table's caption.
-PROXIMITY_NOTE = f"hand within {T.PROXIMITY_RADIUS:.2f} m (the proximity label)"

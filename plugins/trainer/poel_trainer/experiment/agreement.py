@@ -21,6 +21,18 @@ from .results import markdown_table
 
 #: A cell's mean success this close to 0 or 1 counts as all episodes agreeing.
 _EPS = 1e-9
+#: The table's columns, in the markdown of ``poel plot`` and the HTML of ``poel report`` alike.
+COLUMNS = ("method", "category", "cells", "all episodes failed", "all succeeded", "episodes split")
+#: What a cell is, under either table.
+NOTE = ("A cell is one goal at one evaluation (eval/step_*.json with two or more episodes per goal); its episodes "
+        "start from the same state and differ only through the agent's sampling. Split: some episodes succeeded "
+        "and some failed, the cells one episode per goal would misread.")
+
+
+def cells(row: Mapping[str, Any]) -> list[str]:
+    """One row's values as text, in :data:`COLUMNS` order."""
+    return [row["method"], row["category"], str(row["cells"]), f"{row['all_failed']:.2f}",
+            f"{row['all_succeeded']:.2f}", f"{row['split']:.2f}"]
 
 
 def agreement_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
@@ -61,13 +73,7 @@ def agreement_rows(groups: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[di
 
 def agreement_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Methods and categories down; the shares across, with a note on what a cell is."""
-    head = ["method", "category", "cells", "all episodes failed", "all succeeded", "episodes split"]
-    body = [[r["method"], r["category"], str(r["cells"]), f"{r['all_failed']:.2f}", f"{r['all_succeeded']:.2f}",
-             f"{r['split']:.2f}"] for r in rows]
-    return "\n".join([markdown_table(head, body), "", (
-        "A cell is one goal at one evaluation (eval/step_*.json with two or more episodes per goal); its "
-        "episodes start from the same state and differ only through the agent's sampling. Split: some "
-        "episodes succeeded and some failed, the cells one episode per goal would misread.")])
+    return "\n".join([markdown_table(list(COLUMNS), [cells(r) for r in rows]), "", NOTE])
 
 
 def write_agreement(rows: Sequence[Mapping[str, Any]], out_stem: str | Path) -> list[Path]:

@@ -148,14 +148,13 @@ def _groups_table(rows: Sequence[dict[str, Any]]) -> str:
 
 def _agreement_table(rows: Sequence[dict[str, Any]]) -> str:
     """Per method and goal category: the (goal, evaluation) cells whose episodes agree or split."""
+    from ..experiment.agreement import COLUMNS, NOTE, cells
+
     if not rows:
         return '<p class="note">No evaluation with two or more episodes per goal.</p>'
-    head = "".join(f"<th>{c}</th>" for c in ["method", "category", "cells", "all episodes failed", "all succeeded",
-                                              "episodes split"])
-    body = "".join(f"<tr><td>{html.escape(r['method'])}</td><td>{html.escape(r['category'])}</td><td>{r['cells']}</td>"
-                   f"<td>{r['all_failed']:.2f}</td><td>{r['all_succeeded']:.2f}</td><td>{r['split']:.2f}</td></tr>"
-                   for r in rows)
-    return f'<table id="agreement"><tr>{head}</tr>{body}</table>'
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in COLUMNS)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells(r)) + "</tr>" for r in rows)
+    return f'<p class="note">{html.escape(NOTE)}</p><table id="agreement"><tr>{head}</tr>{body}</table>'
 
 
 def _success_td(value: float | None) -> str:
@@ -273,8 +272,6 @@ effector within 15 cm of each cube.</figcaption></figure>
 <h2>Success per goal group</h2>
 {_groups_table(results_table(groups))}
 <h2>Do a goal's evaluation episodes agree?</h2>
-<p class="note">One goal at one evaluation is a cell; its episodes start from the same state and differ only through
-the agent's sampling. Where they split, one episode per goal would read a 0 or a 1.</p>
 {_agreement_table(agreement_rows(groups))}
 <h2>Success per goal</h2>
 <p class="note">Final success of the last evaluation during training (mean over seeds); the final frame is that of
