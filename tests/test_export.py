@@ -210,7 +210,9 @@ def test_grid_resumes_a_run_from_its_live_checkpoint(tmp_path, capsys):
     for opt in OVERRIDES:
         args += ["--set", opt]
     assert main(args) == 0
-    assert "resume from checkpoint" in capsys.readouterr().out
+    listing = capsys.readouterr().out
+    assert "resume from checkpoint" in listing
+    assert "40/80 steps" in listing and "last log" in listing  # how far session 1 got, from its metrics
     assert _task(run.to_dict()["spec"])["status"] == "done"  # session 2 continues it
     steps = [json.loads(x)["step"] for x in (Path(run.spec.logdir) / "metrics.jsonl").read_text().splitlines()]
     assert steps == sorted(steps) and steps.count(20) == 1  # continued at 40, not restarted from 0

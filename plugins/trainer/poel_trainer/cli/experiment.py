@@ -111,8 +111,9 @@ def _experiment(args: argparse.Namespace) -> int:
         runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
     if args.dry_run:
         def listing(chosen: list[GridRun]) -> str:
-            return output.table(["label", "seed", "run directory", "status"],
-                                [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export)] for r in chosen])
+            return output.table(["label", "seed", "run directory", "status", "progress"],
+                                [[r.label, r.spec.seed, r.spec.logdir, _dry_status(r, args.export),
+                                  _dry_progress(r, args.export)] for r in chosen])
 
         print(listing(runs))
         mine = {r.spec.logdir for r in runs}
@@ -173,6 +174,17 @@ def _dry_status(run: GridRun, export: str | None) -> str:
     if (Path(run.spec.logdir) / "checkpoints").is_dir() and any((Path(run.spec.logdir) / "checkpoints").iterdir()):
         return "resume from checkpoint"
     return "to run"
+
+
+def _dry_progress(run: GridRun, export: str | None) -> str:
+    """How far an unfinished run's live directory has got (step, speed, time left, last log); empty otherwise."""
+    from ..experiment.grid import completed_in, final_step
+    from ..experiment.progress import describe, run_progress
+
+    path = Path(run.spec.logdir)
+    if completed_in(run, export) is not None or not (path / "run.json").exists():
+        return ""
+    return describe(run_progress(path, final_step(run, path)))
 
 
 def _plot_args(p: argparse.ArgumentParser) -> None:

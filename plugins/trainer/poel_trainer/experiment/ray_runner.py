@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import os
 import socket
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -28,6 +29,8 @@ from .grid import GridRun, completed_in
 
 #: Seconds a ``--ray-address`` has to accept a connection before the grid gives up.
 CONNECT_TIMEOUT_S = 10.0
+#: Seconds between two refreshes of the progress bar's line of the running runs' steps.
+PROGRESS_EVERY_S = 30.0
 
 
 def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
@@ -105,6 +108,7 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
                 raise
         try:
             task = ray.remote(num_cpus=1)(_task)
+            started = time.time()
             pending = {task.remote(_with_threads(asdict(r.spec), threads_per_run)): r for r in todo}
             bar = None
             if progress:
@@ -112,7 +116,10 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
 
                 bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="grid")
             while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
+                done, _ = ray.wait(list(pending), num_returns=1,
+                                   timeout=PROGRESS_EVERY_S if bar is not None else None)
+                if bar is not None and not done:  # nothing finished yet: show where the running runs stand
+                    bar.set_postfix_str(_running(pending.values(), started), refresh=True)
                 for ref in done:
                     run = pending.pop(ref)
                     row = ray.get(ref) | {"label": run.label}
@@ -129,6 +136,26 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
             ray.shutdown()
             reaper.stop(watchdog)  # whatever shutdown left (agents) ends now
     return [rows[r.spec.logdir] for r in runs]
+
+
+def _running(runs: Iterable[GridRun], started: float) -> str:
+    """The progress bar's line: the step and time left of each run that has logged since ``started``.
+
+    Runs still waiting for a CPU are left out, those resumed from an earlier
+    call too until they log again: their last row is the earlier call's.
+    """
+    from .grid import final_step
+    from .progress import run_progress, short
+
+    out = []
+    for r in runs:
+        path = Path(r.spec.logdir)
+        if not (path / "run.json").exists():
+            continue
+        progress = run_progress(path, final_step(r, path))
+        if progress is not None and progress["logged_at"] >= started:
+            out.append(short(path.name, progress))
+    return "; ".join(out)
 
 
 def _with_threads(spec: dict[str, Any], threads: int) -> dict[str, Any]:
