@@ -60,3 +60,17 @@ def test_the_bar_lists_only_runs_that_logged_during_this_call(tmp_path):
     assert _running(runs, started=500.0) == "lexa-s0 1.0k/4.0k ~2m"
     assert _running(runs, started=5.0) == "poel-blue-s0 1.0k/4.0k ~2m; lexa-s0 1.0k/4.0k ~2m"  # grid order
     assert _running(runs, started=2000.0) == ""
+
+
+def test_a_running_grid_shows_its_runs_steps_on_the_bar(tmp_path, capsys, monkeypatch):
+    """The real driver on local Ray: while the run trains, the bar's line names it with its step."""
+    from poel_trainer.experiment import ray_runner
+
+    from poel_core.cli import main
+
+    monkeypatch.setattr(ray_runner, "PROGRESS_EVERY_S", 0.2)
+    args = ["experiment", "--grid", "paper", "--only", "lexa", "--seeds", "1", "--lexa-seeds", "1", "--config",
+            "smoke", "--steps", "60", "--root", str(tmp_path / "grid"), "--threads", "1"]
+    assert main(args) == 0
+    bar = capsys.readouterr().err
+    assert "lexa-s0 " in bar and "/60" in bar, bar[-2000:]
