@@ -60,6 +60,11 @@ def test_the_bar_lists_only_runs_that_logged_during_this_call(tmp_path):
     assert _running(runs, started=500.0) == "lexa-s0 1.0k/4.0k ~2m"
     assert _running(runs, started=5.0) == "poel-blue-s0 1.0k/4.0k ~2m; lexa-s0 1.0k/4.0k ~2m"  # grid order
     assert _running(runs, started=2000.0) == ""
+    # the preset's steps (steps=None) are read from run.json: a damaged one leaves its run out, the grid goes on
+    (Path(by_name["lexa-s0"].spec.logdir) / "run.json").write_text("{")
+    by_preset = paper_grid(str(tmp_path / "runs"), preset="smoke", steps=None, seeds=1, lexa_seeds=1,
+                           only=["lexa", "poel-blue"])
+    assert _running(by_preset, started=5.0) == "poel-blue-s0 1.0k/4.0k ~2m"
 
 
 def test_a_running_grid_shows_its_runs_steps_on_the_bar(tmp_path, capsys, monkeypatch):

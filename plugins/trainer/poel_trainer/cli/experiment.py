@@ -184,7 +184,10 @@ def _dry_progress(run: GridRun, export: str | None) -> str:
     path = Path(run.spec.logdir)
     if completed_in(run, export) is not None or not (path / "run.json").exists():
         return ""
-    return describe(run_progress(path, final_step(run, path)))
+    try:
+        return describe(run_progress(path, final_step(run, path)))
+    except (OSError, ValueError, KeyError, TypeError) as exc:  # the listing goes on; the run's files say why
+        return f"unreadable: {type(exc).__name__}"
 
 
 def _plot_args(p: argparse.ArgumentParser) -> None:

@@ -152,7 +152,10 @@ def _running(runs: Iterable[GridRun], started: float) -> str:
         path = Path(r.spec.logdir)
         if not (path / "run.json").exists():
             continue
-        progress = run_progress(path, final_step(r, path))
+        try:
+            progress = run_progress(path, final_step(r, path))
+        except (OSError, ValueError, KeyError, TypeError):  # a file being written or damaged: never stop the grid
+            continue
         if progress is not None and progress["logged_at"] >= started:
             out.append(short(path.name, progress))
     return "; ".join(out)
