@@ -62,3 +62,19 @@ def test_a_second_writer_is_refused_with_the_holders_pid_and_the_lock_dies_with_
     holder.wait()
     with rd.lock():
         assert (rd.path / ".lock").read_text() == str(os.getpid())
+
+
+def test_the_holder_probe_names_a_live_writer_only_and_never_fails_one(tmp_path):
+    rd = RunDir(tmp_path / "run")
+    assert rd.holder() is None  # no directory yet
+    with rd.lock():
+        assert rd.holder() == os.getpid()
+    assert (rd.path / ".lock").read_text() == str(os.getpid()) and rd.holder() is None  # the PID stays, the lock not
+    import fcntl
+    import threading
+
+    probe = os.open(rd.path / ".lock", os.O_RDONLY)
+    fcntl.flock(probe, fcntl.LOCK_SH)  # a probe that falls on a writer's start
+    threading.Timer(0.2, os.close, (probe,)).start()
+    with rd.lock():  # waits the probe out instead of calling the directory in use
+        assert rd.holder() == os.getpid()

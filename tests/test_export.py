@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -10,9 +11,10 @@ import pytest
 from poel_trainer.experiment import paper_grid
 from poel_trainer.experiment.export import downsample_rows, export_run, export_runs
 from poel_trainer.experiment.grid import completed_in, export_dir
-from poel_trainer.experiment.ray_runner import _task, run_grid
+from poel_trainer.experiment.ray_runner import RUNNING_ELSEWHERE, _task, run_grid
 from poel_trainer.experiment.results import focus_from_rows, focus_segments, load_run
 from poel_trainer.launch import LaunchSpec, launch
+from poel_trainer.run.rundir import RunDir
 
 from poel_core.cli import main
 from poel_core.errors import PoelError
@@ -246,3 +248,23 @@ def test_a_run_stopped_by_its_time_limit_is_complete(tmp_path):
     (path / "complete.json").write_text(json.dumps({"step": 60, "checkpoint": "ckpt_0000000060",
                                                     "reason": "time_limit"}))
     assert completed_in(run) == "live"  # its final checkpoint is on disk
+
+
+def test_grid_leaves_a_run_another_process_is_writing_to_it(tmp_path, capsys, monkeypatch):
+    """A second call while an earlier one still runs a run: listed as running, not resumed, not failed."""
+    (run,) = _grid(tmp_path / "runs", 80)
+    args = ["experiment", "--grid", "paper", "--only", "poel-blue", "--seeds", "1", "--config", "smoke",
+            "--steps", "80", "--root", str(tmp_path / "runs")]
+    for opt in OVERRIDES:
+        args += ["--set", opt]
+    monkeypatch.setitem(__import__("sys").modules, "ray", None)  # the held run is the only one: nothing to run
+    with RunDir(run.spec.logdir).lock():  # the writer, as the earlier call's Ray worker would hold it
+        assert main([*args, "--dry-run"]) == 0
+        assert f"running now (PID {os.getpid()})" in capsys.readouterr().out
+        (row,) = run_grid([run])
+        assert row["status"] == RUNNING_ELSEWHERE and row["pid"] == os.getpid()
+        assert main(args) == 0
+        out = capsys.readouterr().out
+        assert f"RUNNING ELSEWHERE {run.spec.logdir}: PID {os.getpid()}" in out and "FAILED" not in out
+    assert main([*args, "--dry-run"]) == 0  # the writer gone (its lock with it): the run is to run again
+    assert "to run" in capsys.readouterr().out

@@ -89,7 +89,7 @@ def _experiment(args: argparse.Namespace) -> int:
     from ..experiment.ledger import grid_results, record
     from ..experiment.ledger import read as read_ledger
     from ..experiment.plots import figure2, focus_plot
-    from ..experiment.ray_runner import run_grid
+    from ..experiment.ray_runner import RUNNING_ELSEWHERE, run_grid
     from ..experiment.results import collect, results_table, table_markdown, write_tables
 
     if args.grid not in GRIDS:
@@ -135,7 +135,7 @@ def _experiment(args: argparse.Namespace) -> int:
 
     status = run_grid(runs, address=args.ray_address, parallel=args.parallel, threads_per_run=args.threads,
                       progress=not args.json, export=args.export, on_done=export)
-    current = {run.spec.logdir: None if row["status"] == "failed" else
+    current = {run.spec.logdir: None if row["status"] in ("failed", RUNNING_ELSEWHERE) else
                str(export_dir(run, args.export)) if args.export is not None else run.spec.logdir
                for run, row in zip(runs, status, strict=True)}
     results = grid_results(ledger, current, args.export)  # the tables cover the whole grid, not this batch
@@ -159,18 +159,27 @@ def _experiment(args: argparse.Namespace) -> int:
         print("\nwrote: " + ", ".join(str(f) for f in files + figs))
         for s in failed:
             print(f"FAILED {s['logdir']}: {s['error']}")
+        for s in status:
+            if s["status"] == RUNNING_ELSEWHERE:
+                print(f"RUNNING ELSEWHERE {s['logdir']}: PID {s['pid']} is writing it, so this call left it "
+                      "out of the runs and the tables; call again once it ends")
     return 1 if failed else 0
 
 
 def _dry_status(run: GridRun, export: str | None) -> str:
-    """What ``poel experiment`` would do with one run: skip it, resume it, or start it."""
+    """What ``poel experiment`` would do with one run: skip it, leave it to the process running it, resume it,
+    or start it."""
     from ..experiment.grid import completed_in, export_dir
+    from ..run.rundir import RunDir
 
     where = completed_in(run, export)
     if where == "live":
         return "complete"
     if where == "export":
         return f"complete in {export_dir(run, export)}"
+    pid = RunDir(run.spec.logdir).holder()
+    if pid is not None:
+        return f"running now (PID {pid})" if pid > 0 else "running now"
     if (Path(run.spec.logdir) / "checkpoints").is_dir() and any((Path(run.spec.logdir) / "checkpoints").iterdir()):
         return "resume from checkpoint"
     return "to run"

@@ -3,8 +3,9 @@
 Each task calls :func:`poel_trainer.launch.launch` in a worker; a run whose
 directory already holds a run is resumed (from its latest checkpoint), a
 complete one is skipped (complete in its run directory, or in the export
-directory ``export`` when one is given), and a failed run is reported
-without stopping the others.
+directory ``export`` when one is given), one that another process is
+writing is left to it, and a failed run is reported without stopping the
+others.
 
 A cluster ``address`` that does not answer within :data:`CONNECT_TIMEOUT_S`
 is a one-line error before Ray is asked (Ray itself would wait for
@@ -29,6 +30,8 @@ from .grid import GridRun, completed_in
 
 #: Seconds a ``--ray-address`` has to accept a connection before the grid gives up.
 CONNECT_TIMEOUT_S = 10.0
+#: The status of a run another process is writing: this call leaves it alone (not failed, not in the tables).
+RUNNING_ELSEWHERE = "running elsewhere (skipped)"
 #: Seconds between two refreshes of the progress bar's line of the running runs' steps.
 PROGRESS_EVERY_S = 30.0
 
@@ -74,14 +77,23 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
              on_done: Callable[[GridRun, dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
     """Run every incomplete run of ``runs``; returns one status row per run, in grid order.
 
-    A skipped row says where the complete results are (``complete``: ``live`` or ``export``).
+    A skipped row says where the complete results are (``complete``: ``live`` or ``export``). A run
+    another process is writing now (its directory's lock held: an earlier call's grid still running it)
+    is left to that process: its row's status is :data:`RUNNING_ELSEWHERE`, with the writer's ``pid``.
     ``on_done(run, row)`` is called in the driver for every row, skipped ones
     first and then each run as it finishes (to export it at once).
     """
+    from ..run.rundir import RunDir
+
     where = {r.spec.logdir: completed_in(r, export) for r in runs}
-    todo = [r for r in runs if where[r.spec.logdir] is None]
+    held = {r.spec.logdir: RunDir(r.spec.logdir).holder() for r in runs if where[r.spec.logdir] is None}
+    todo = [r for r in runs if where[r.spec.logdir] is None and held[r.spec.logdir] is None]
     rows = {r.spec.logdir: {"logdir": r.spec.logdir, "label": r.label, "status": "complete (skipped)",
-                            "complete": where[r.spec.logdir]} for r in runs if r not in todo}
+                            "complete": where[r.spec.logdir]} for r in runs if where[r.spec.logdir] is not None}
+    for logdir, pid in held.items():  # another process (an earlier call's grid, a poel run) is writing it
+        if pid is not None:
+            rows[logdir] = {"logdir": logdir, "label": next(r.label for r in runs if r.spec.logdir == logdir),
+                            "status": RUNNING_ELSEWHERE, "pid": pid}
     if on_done is not None:
         for r in runs:
             if r not in todo:
@@ -114,7 +126,8 @@ def run_grid(runs: Sequence[GridRun], address: str | None = None, parallel: int 
             if progress:
                 from tqdm import tqdm
 
-                bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc="grid")
+                done_before = sum(where[r.spec.logdir] is not None for r in runs)
+                bar = tqdm(total=done_before + len(todo), initial=done_before, unit="run", desc="grid")
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1,
                                    timeout=PROGRESS_EVERY_S if bar is not None else None)

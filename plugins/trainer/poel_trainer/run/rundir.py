@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,6 +33,8 @@ from .config import differences
 RUN_FILE = "run.json"
 LOCK_FILE = ".lock"
 COMPLETE_FILE = "complete.json"
+#: Seconds a writer retries a held lock before it reports the run directory in use.
+LOCK_WAIT_S = 1.0
 
 
 class RunDir:
@@ -94,11 +97,14 @@ class RunDir:
 
     @contextmanager
     def lock(self) -> Iterator[None]:
-        """Hold the directory's exclusive write lock; a second writer fails at once, naming the holder.
+        """Hold the directory's exclusive write lock; a second writer fails within a second, naming the holder.
 
         ``flock`` on ``RUN/.lock``: the kernel releases it when the holding
         process dies, however it dies, so a stale lock never needs clearing.
-        Where ``fcntl`` does not exist (Windows) runs go unlocked.
+        The writer retries for :data:`LOCK_WAIT_S` before it gives up, so a
+        :meth:`holder` probe (a shared lock held for microseconds) that falls
+        on a run's start cannot fail that run. Where ``fcntl`` does not exist
+        (Windows) runs go unlocked.
         """
         try:
             import fcntl
@@ -118,17 +124,41 @@ class RunDir:
             raise ConfigError(f"cannot write to run directory {self.path}: {exc.strerror}",
                               "choose a --logdir you can write to") from None
         try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            if not _try_flock(fd, fcntl.LOCK_EX, LOCK_WAIT_S):
                 holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "another process"
                 raise ConfigError(f"run directory {self.path} is in use by PID {holder}",
-                                  "wait for that run to end (or stop it), or choose another --logdir") from None
+                                  "wait for that run to end (or stop it), or choose another --logdir")
             os.ftruncate(fd, 0)
             os.pwrite(fd, str(os.getpid()).encode(), 0)
             yield
         finally:
             os.close(fd)  # closing the descriptor releases the lock
+
+    def holder(self) -> int | None:
+        """The PID of the process writing this run now, or None when no process on this machine holds its lock.
+
+        Why a probe and not the PID in ``.lock`` alone: the file keeps the
+        last writer's PID after it ends, and a PID can be reused. The probe
+        takes a shared lock without waiting and releases it at once; it fails
+        only while a writer holds the exclusive one. A run written from
+        another machine (a cluster on a shared file system) is not seen.
+        -1: held, by a writer that has not yet written its PID.
+        """
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX
+            return None
+        try:
+            fd = os.open(self.path / LOCK_FILE, os.O_RDONLY)
+        except OSError:
+            return None
+        try:
+            if _try_flock(fd, fcntl.LOCK_SH, 0.0):
+                return None
+            text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            return int(text) if text.isdigit() else -1
+        finally:
+            os.close(fd)  # releases the probe's shared lock, if it got one
 
     def read(self) -> dict[str, Any]:
         """The recorded run description (``sim``, ``agent``, ``seed``, ``config``)."""
@@ -203,3 +233,18 @@ def _added_at_default(recorded: Mapping[str, Any], meta: Mapping[str, Any], defa
 
     old, new = flatten(recorded), flatten(meta)
     return {k for k, v in new.items() if k not in old and k in defaults and defaults[k] == v}
+
+
+def _try_flock(fd: int, kind: int, wait_s: float) -> bool:
+    """``flock(fd, kind)`` without blocking, retried every 20 ms for ``wait_s``; True when it was taken."""
+    import fcntl
+
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            fcntl.flock(fd, kind | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.02)
