@@ -129,6 +129,21 @@ def test_plot_compares_against_each_baseline_given(grid, tmp_path, capsys):
     assert not (tmp_path / "g.png").exists()
 
 
+def test_a_named_baseline_writes_the_same_file_as_its_default_label(grid, tmp_path, capsys):
+    """``--compare LEXA`` with ``--name LEXA=...`` overwrites ``poel experiment``'s results_vs_lexa.*: one
+    file, not two whose names differ only by case (they collide on a case-insensitive file system)."""
+    out = tmp_path / "out"
+    assert main(["plot", *map(str, grid), "-o", str(tmp_path / "fig.png"), "--table", str(out / "results"),
+                 "--compare", "lexa"]) == 0
+    assert main(["plot", *map(str, grid), "-o", str(tmp_path / "fig.png"), "--table", str(out / "results"),
+                 "--compare", "LEXA", "--name", "LEXA=lexa-s*", "--name", "POEL-blue=poel-blue-s*"]) == 0
+    capsys.readouterr()
+    names = sorted(p.name for p in out.iterdir() if "_vs_" in p.name)
+    assert names == ["results_vs_lexa.json", "results_vs_lexa.md"]
+    rows = json.loads((out / "results_vs_lexa.json").read_text())
+    assert {r["baseline"] for r in rows} == {"LEXA"} and "POEL-blue" in {r["method"] for r in rows}
+
+
 def test_figure2_panels_purpose_cube_against_the_other(grid, tmp_path):
     groups = collect(grid)
     purposes, lines = panels(groups)

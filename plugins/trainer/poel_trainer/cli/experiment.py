@@ -281,8 +281,13 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _slug(name: str) -> str:
-    """A baseline label as a file-name part: ``poel [blue_cube]`` -> ``poel_blue_cube``."""
-    return "_".join("".join(c if c.isalnum() or c == "_" else " " for c in name).split())
+    """A baseline label as a file-name part: ``POEL [blue_cube]`` -> ``poel_blue_cube``.
+
+    Lower case, so that two labels of one baseline (``lexa`` from ``poel experiment``, ``LEXA`` from
+    ``--name``) give one file, never two whose names differ only by case: those collide in a clone
+    on a case-insensitive file system (macOS, Windows).
+    """
+    return "_".join("".join(c if c.isalnum() or c == "_" else " " for c in name).split()).lower()
 
 
 def _export_args(p: argparse.ArgumentParser) -> None:
