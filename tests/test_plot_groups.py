@@ -82,3 +82,21 @@ def test_plot_cli_names_reach_the_tables(tmp_path, capsys):
     assert "| LEXA (q1) | 2 |" in (tmp_path / "t.md").read_text()
     assert main(["plot", *runs, "-o", str(tmp_path / "f.png"), "--name", "broken"]) == 2
     assert "is not NAME=GLOB" in capsys.readouterr().err
+
+
+def test_several_lexa_groups_pair_each_method_with_the_lexa_of_its_own_settings(tmp_path):
+    """A sweep read by ``poel plot --compare lexa``: no row holds a method against another setting's LEXA."""
+    runs = []
+    for gamma in ("0.9", "0.95", "0.8"):
+        for seed in (0, 1):
+            if gamma != "0.8":
+                runs.append(_run(tmp_path / f"lexa-{gamma}-s{seed}", seed, [f"agent.achiever.gamma={gamma}"]))
+            alan = _run(tmp_path / f"alan-{gamma}-s{seed}", seed, [f"agent.achiever.gamma={gamma}"])
+            meta = json.loads((alan / "run.json").read_text())
+            meta["config"]["method"] = {"name": "alan"}
+            (alan / "run.json").write_text(json.dumps(meta))
+            runs.append(alan)
+    groups = collect(runs)
+    pairs = {(row["method"], row["baseline"]) for row in compare(groups, "lexa")}
+    assert pairs == {("alan [achiever.gamma=0.9]", "lexa [achiever.gamma=0.9]"),
+                     ("alan [achiever.gamma=0.95]", "lexa [achiever.gamma=0.95]")}  # ALAN* at 0.8 has no LEXA

@@ -62,6 +62,10 @@ def _exp_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="config override or backend option (sim.KEY, detector.KEY, interpreter.KEY) for every run; "
                         "agent.explorer.reward_options.TERM.KEY only for the methods that use TERM")
+    p.add_argument("--sweep", action="append", default=[], metavar="KEY=V1,V2",
+                   help="run every entry once per value (repeatable: every combination), e.g. "
+                        "--sweep agent.achiever.object_weight=1,3; each method is compared with the LEXA of its "
+                        "own values")
     p.add_argument("--ray-address", default=None, help="a Ray cluster address (default: local Ray)")
     p.add_argument("--parallel", type=int, default=1, help="runs at once on local Ray (default: 1)")
     p.add_argument("--threads", type=int, default=2, help="torch threads per run (default: 2)")
@@ -91,6 +95,7 @@ def _experiment(args: argparse.Namespace) -> int:
     from ..experiment.plots import figure2, focus_plot
     from ..experiment.ray_runner import RUNNING_ELSEWHERE, run_grid
     from ..experiment.results import collect, results_table, table_markdown, write_tables
+    from ..experiment.sweep import parse_sweep
 
     if args.grid not in GRIDS:
         raise ConfigError(f"unknown grid {args.grid!r}", f"choose one of: {', '.join(GRIDS)}")
@@ -100,15 +105,15 @@ def _experiment(args: argparse.Namespace) -> int:
         raise ConfigError("--seeds must be >= 1 and --lexa-seeds >= 0", "e.g. --seeds 3 --lexa-seeds 9")
     root = args.root or f"runs/{args.grid}-{args.config}"
     only = [o.strip() for o in args.only.split(",") if o.strip()]
+    sweep = parse_sweep(args.sweep, args.set)
     runs = GRIDS[args.grid](root, sim=args.sim, preset=args.config, steps=args.steps, seeds=args.seeds,
                             lexa_seeds=args.lexa_seeds, only=only, overrides=args.set, detector=args.detector,
                             interpreter=args.interpreter, agent=args.agent, device=args.device,
-                            ablations=args.ablations)
+                            ablations=args.ablations, sweep=sweep)
     get_task(args.task or DEFAULT_TASK)  # an unknown --task fails here, naming the installed tasks
     for r in runs:
         r.spec.task = args.task
-    if runs:
-        runs[0].spec.backend_options()  # a bad --set sim.KEY=V fails here, not in every task
+    _check_settings(runs)
     if args.dry_run:
         def listing(chosen: list[GridRun]) -> str:
             return output.table(["label", "seed", "run directory", "status", "progress"],
@@ -164,6 +169,22 @@ def _experiment(args: argparse.Namespace) -> int:
                 print(f"RUNNING ELSEWHERE {s['logdir']}: PID {s['pid']} is writing it, so this call left it "
                       "out of the runs and the tables; call again once it ends")
     return 1 if failed else 0
+
+
+def _check_settings(runs: list[GridRun]) -> None:
+    """Resolve each distinct configuration of the grid here, so a bad --set or --sweep value is one error
+    (exit 2) before Ray starts, not a failed run in every task."""
+    from poel_core.options import split
+
+    from ..methods import resolve
+
+    seen = set()
+    for r in runs:
+        key = (r.spec.agent, r.spec.preset, r.spec.method, r.spec.purpose, tuple(r.spec.overrides))
+        if key not in seen:
+            seen.add(key)
+            resolve(r.spec.agent, r.spec.preset, r.spec.method, split(r.spec.overrides)[1], r.spec.purpose)
+            r.spec.backend_options()
 
 
 def _dry_status(run: GridRun, export: str | None) -> str:

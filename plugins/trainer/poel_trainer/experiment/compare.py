@@ -18,7 +18,7 @@ methods present, so every row of the paper's claim has its ALAN* row too.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,7 @@ import numpy as np
 
 from poel_core.errors import PoelError
 
-from .results import excluded_goals, final_success, markdown_table, write_md_json
+from .results import excluded_goals, final_success, learning_keys, markdown_table, write_md_json
 
 #: The goal categories that belong to one cube (posture belongs to none).
 PURPOSE_CATEGORIES = ("reaching", "pushing", "pick_place")
@@ -74,31 +74,52 @@ def bootstrap_difference(a: Sequence[float], b: Sequence[float], resamples: int 
     return float(x.mean() - y.mean()), float(low), float(high)
 
 
-def _baseline_label(groups: dict[str, list[dict[str, Any]]], baseline: str) -> str:
-    """The group label ``baseline`` names: a label (``poel [blue_cube]``) or a method name (``lexa``)."""
+def _baselines(groups: dict[str, list[dict[str, Any]]], baseline: str) -> Callable[[str], str | None]:
+    """For each group label, the label of the baseline group it is held against (None: no such group).
+
+    ``baseline`` is a label (``poel [blue_cube]``) or a method name (``lexa``). When the method name
+    matches several groups (a sweep: ``lexa [achiever.object_weight=1]`` and ``lexa
+    [achiever.object_weight=3]``), each group is held against the baseline group trained with the same
+    values of the keys in which those baseline groups differ, so a sweep compares the methods within
+    each setting and never across two; a group trained with none of them is left out.
+    """
     if baseline in groups:
-        return baseline
+        return lambda label: baseline
     matches = [label for label, runs in groups.items() if runs and runs[0].get("method") == baseline]
     if not matches:
         raise PoelError(f"no runs of the baseline {baseline!r} among the runs ({', '.join(groups) or 'none'})",
                         f"pass {baseline}'s run directories too, or compare with one of: {', '.join(groups)}")
-    if len(matches) > 1:
-        raise PoelError(f"baseline {baseline!r} matches several methods: {', '.join(matches)}",
+    if len(matches) == 1:
+        return lambda label: matches[0]
+    settings = {m: learning_keys(groups[m][0]) for m in matches}
+    keys = sorted(set().union(*settings.values()))
+    differ = [k for k in keys if len({settings[m].get(k) for m in matches}) > 1]
+    by_setting = {tuple(settings[m].get(k) for k in differ): m for m in matches}
+    others = [label for label in groups if label not in matches]
+    paired = {label: by_setting.get(tuple(learning_keys(groups[label][0]).get(k) for k in differ))
+              for label in others if groups[label]}
+    if len(by_setting) < len(matches) or not any(paired.values()):
+        raise PoelError(f"baseline {baseline!r} matches several methods: {', '.join(matches)}, and no other "
+                        "group shares the settings of one of them",
                         "give the full label, e.g. --compare 'poel [blue_cube]'")
-    return matches[0]
+    return paired.get
 
 
 def compare(groups: dict[str, list[dict[str, Any]]], baseline: str = "lexa", resamples: int = RESAMPLES,
             seed: int = RNG_SEED, last: int = 1) -> list[dict[str, Any]]:
     """One row per (method, purpose group): the difference to ``baseline`` in final success, with its CI.
 
+    Each row names its baseline group (``baseline``): one for every row, or, in a sweep, the baseline
+    group of the row's own setting (see :func:`_baselines`).
+
     ``last``: a run's final success is the mean of its last ``last`` evaluations.
     """
-    base = _baseline_label(groups, baseline)
+    base_of = _baselines(groups, baseline)
     shared = purpose_colours([r for runs in groups.values() for r in runs]) or goal_colours(groups)
     rows = []
     for label, runs in groups.items():
-        if label == base:
+        base = base_of(label)
+        if base is None or label == base:
             continue
         own = purpose_colours(runs)
         for colour in own or shared:
@@ -122,12 +143,17 @@ def compare_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """The comparison as a markdown table, with how the interval was made."""
     if not rows:
         return "no method shares an evaluated purpose group with the baseline"
-    base = rows[0]["baseline"]
+    bases = list(dict.fromkeys(r["baseline"] for r in rows))
+    base = bases[0] if len(bases) == 1 else "baseline"  # a sweep: each row's own baseline, in a column
     head = ["method", "group", "seeds", "success", f"{base} seeds", f"{base} success", f"difference - {base}",
             "95% CI", "CI excludes 0"]
     cells = [[r["method"], r["group"], str(r["seeds"]), f"{r['mean']:.2f}", str(r["baseline_seeds"]),
               f"{r['baseline_mean']:.2f}", f"{r['difference']:+.2f}", f"[{r['ci_low']:+.2f}, {r['ci_high']:+.2f}]",
               "n < 2" if r["excludes_zero"] is None else ("yes" if r["excludes_zero"] else "no")] for r in rows]
+    if len(bases) > 1:
+        head.insert(4, "baseline")
+        for r, row in zip(rows, cells, strict=True):
+            row.insert(4, r["baseline"])
     last = rows[0].get("last", 1)
     which = "final evaluation" if last == 1 else f"mean of the last {last} evaluations"
     note = (f"Final success ({which}; mean over goals of each goal's mean over its evaluation episodes); "

@@ -22,6 +22,7 @@ from poel_core.errors import ConfigError
 
 from ..launch import LaunchSpec
 from ..methods import get_method
+from .sweep import combinations
 
 #: Overrides of one reward term's options; they reach only the entries whose method sums that term.
 _TERM_OPTION = "agent.explorer.reward_options."
@@ -55,11 +56,16 @@ ABLATIONS: dict[str, dict[str, Any]] = {
 def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int | None = None,
                seeds: int = 3, lexa_seeds: int = 9, only: Sequence[str] = (), overrides: Sequence[str] = (),
                detector: str = "oracle", interpreter: str = "rule", agent: str = "lexa",
-               device: str = "cpu", ablations: bool = False) -> list[GridRun]:
+               device: str = "cpu", ablations: bool = False,
+               sweep: Sequence[tuple[str, list[str]]] = ()) -> list[GridRun]:
     """The runs of the paper's comparison under ``root``.
 
     ``only`` picks entries by label (ablations included), otherwise every
     main entry runs; ``ablations`` adds both ablations to either selection.
+    ``sweep`` (:func:`poel_trainer.experiment.sweep.parse_sweep`): each entry
+    runs once per combination of the swept values, in directories named
+    ``<entry>-<key>=<value>-s<seed>``; a swept option of a reward term reaches
+    only the entries whose method sums that term (the others run once).
     """
     known = ENTRIES | ABLATIONS
     unknown = [o for o in only if o not in known]
@@ -72,12 +78,15 @@ def paper_grid(root: str, sim: str = "pybullet", preset: str = "cpu", steps: int
     for label in chosen:
         entry = known[label]
         own = for_method(overrides, entry["method"], methods.values())
-        for seed in range(lexa_seeds if label == "lexa" else seeds):
-            spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
-                              purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
-                              seed=seed, logdir=str(Path(root) / f"{label}-s{seed}"), overrides=own,
-                              device=device, progress=False)
-            runs.append(GridRun(label, spec))
+        swept = [(k, v) for k, v in sweep if for_method([f"{k}={v[0]}"], entry["method"], methods.values())]
+        for tag, shown, extra in combinations(swept):
+            name = f"{label}-{tag}" if tag else label
+            for seed in range(lexa_seeds if label == "lexa" else seeds):
+                spec = LaunchSpec(sim=sim, agent=agent, preset=preset, method=entry["method"],
+                                  purpose=entry["purpose"], detector=detector, interpreter=interpreter, steps=steps,
+                                  seed=seed, logdir=str(Path(root) / f"{name}-s{seed}"), overrides=own + extra,
+                                  device=device, progress=False)
+                runs.append(GridRun(f"{label} [{shown}]" if shown else label, spec))
     return runs
 
 

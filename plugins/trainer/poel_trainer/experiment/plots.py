@@ -149,7 +149,8 @@ def focus_plot(groups: dict[str, list[dict[str, Any]]], out: str | Path) -> Path
         ax.bar(np.arange(len(cubes)) + i * width, means, width, label=label)
     ax.set_xticks(np.arange(len(cubes)) + width * (len(groups) - 1) / 2, [c.replace("_", " ") for c in cubes])
     ax.set_ylabel("explorer steps near (<= 15 cm)")
-    ax.legend(frameon=False, fontsize=8)
+    if groups:  # a grid with no complete run yet has nothing to name
+        ax.legend(frameon=False, fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     out = Path(out)

@@ -230,7 +230,7 @@ def flat_config(config: dict[str, Any], prefix: str = "") -> dict[str, str]:
     return out
 
 
-def _learning_keys(run: dict[str, Any]) -> dict[str, str]:
+def learning_keys(run: dict[str, Any]) -> dict[str, str]:
     """A run's learning settings, a key its run.json lacks read as its preset's default.
 
     A key absent from an older run.json means the behaviour it had when the
@@ -282,7 +282,7 @@ def collect(paths: Iterable[str | Path], exclude: Sequence[str] = ()) -> dict[st
         groups.setdefault(run["label"], []).append(run)
     out: dict[str, list[dict[str, Any]]] = {}
     for label, runs in groups.items():
-        configs = [_learning_keys(r) for r in runs] if len(runs) > 1 else [{}]
+        configs = [learning_keys(r) for r in runs] if len(runs) > 1 else [{}]
         keys = sorted(set().union(*configs))
         differ = [k for k in keys if len({c.get(k) for c in configs}) > 1]
         for run, cfg in zip(runs, configs, strict=True):
