@@ -157,6 +157,8 @@ class RunDir:
                 return None
             text = os.pread(fd, 32, 0).decode(errors="replace").strip()
             return int(text) if text.isdigit() else -1
+        except OSError:  # a file system without flock (ENOLCK): nothing can be told, nothing is held here
+            return None
         finally:
             os.close(fd)  # releases the probe's shared lock, if it got one
 
